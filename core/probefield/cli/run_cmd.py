@@ -3,6 +3,9 @@
 With no arguments it runs the default demo: the rigidity scene with the poke mode, 20
 interactions. Flags override fields of `--config FILE` (a YAML run config); the resolved
 config is written to the record. `--resume DIR` continues a record where it stopped.
+`--robot franka` runs on the real arm described by the cell's real.yaml (`--robot-config`
+or the run config's `franka:`); it shows the planned scan and asks before the first motion
+unless `--yes`, and `--dry-run` only plans and shows it.
 """
 
 from __future__ import annotations
@@ -11,6 +14,8 @@ import argparse
 import sys
 import time
 from typing import Any
+
+import numpy as np
 
 from probefield.cli.errors import CliError
 from probefield.experiment.run_config import RunConfigError
@@ -31,6 +36,13 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", choices=("default", "paper"), help="neural-field preset")
     p.add_argument("--seed", type=int)
     p.add_argument("--robot", choices=("sim", "franka"))
+    p.add_argument("--robot-config", dest="robot_config", metavar="FILE",
+                   help="the real cell's real.yaml (robot franka; docs/real-robot.md)")
+    p.add_argument("--dry-run", action="store_true", dest="dry_run",
+                   help="plan and show the scan's motions from the current joints, move "
+                   "nothing, write no record")
+    p.add_argument("--yes", "-y", action="store_true",
+                   help="robot franka: do not ask before the first motion")
     p.add_argument("--device", help="torch device of the field: cpu, cuda, cuda:N")
     p.add_argument("--threads", type=int, metavar="N", help="torch CPU threads")
     p.add_argument("--geometry-s", type=float, dest="geometry_s", metavar="S",
@@ -48,7 +60,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return {"scene": args.scene, "modes": args.modes, "interactions": args.interactions,
             "strategy": args.strategy, "preset": args.preset, "seed": args.seed,
-            "robot": args.robot, "device": args.device, "threads": args.threads,
+            "robot": args.robot, "franka": args.robot_config,
+            "device": args.device, "threads": args.threads,
             "scan.geometry_s": args.geometry_s,
             "training.per_interaction_s": args.train_s,
             "rerun": True if args.rerun else None}
@@ -56,8 +69,15 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     from probefield.experiment.record import RecordError
-    from probefield.experiment.session import RunSession, SessionError
+    from probefield.experiment.session import (
+        RunDeclined,
+        RunSession,
+        RunStopped,
+        SessionError,
+    )
 
+    if args.dry_run:
+        return dry_run(args)
     try:
         session = RunSession.prepare(
             config_file=args.config, overrides=_overrides(args), out=args.out,
@@ -68,8 +88,15 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"probefield run: {session.describe()}")
         print(f"record: {session.record.root}")
+    confirm = None if args.yes or session.config.robot != "franka" else ask_before_moving
     try:
-        metrics = session.run(on_event=progress.event, on_phase=progress.phase)
+        metrics = session.run(on_event=progress.event, on_phase=progress.phase,
+                              confirm=confirm)
+    except RunDeclined as exc:
+        raise CliError(str(exc), code=1) from None
+    except RunStopped as exc:
+        progress.close()
+        raise CliError(str(exc), code=1) from None
     except SessionError as exc:
         raise CliError(str(exc)) from None
     progress.close()
@@ -81,6 +108,59 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return INTERRUPTED
     return 1 if metrics["status"] == "aborted" else 0
+
+
+def dry_run(args: argparse.Namespace) -> int:
+    """`--dry-run`: print the planned scan; exit 0 when at least one view can be reached."""
+    from probefield.experiment.session import RunSession, SessionError
+
+    if args.resume is not None:
+        raise CliError("--dry-run plans a new run; it does not combine with --resume")
+    try:
+        session = RunSession.for_dry_run(config_file=args.config, overrides=_overrides(args))
+        plan = session.dry_run()
+    except (RunConfigError, SessionError) as exc:
+        raise CliError(str(exc)) from None
+    print(f"probefield run --dry-run: {session.describe()}")
+    print(format_plan(plan))
+    print("dry run: nothing moved; the interactions' motions depend on the map and are "
+          "planned and checked the same way during the run")
+    return 0 if plan.reachable else 1
+
+
+def format_plan(plan: Any) -> str:
+    """The scan plan as the operator reads it: joints in degrees, camera positions in m."""
+
+    def deg(q: Any) -> str:
+        return "[" + " ".join(f"{v:7.1f}" for v in np.degrees(q)) + "]"
+
+    lines = [f"robot {plan.robot}, current joints (deg) {deg(plan.start)}",
+             f"scan: {len(plan.transfers)} of {plan.ring_views} ring views have a "
+             f"collision-free IK solution, {plan.reachable} with a checked transfer"]
+    for t in plan.transfers:
+        head = (f"  view {t.view}: joints (deg) {deg(t.goal)}, camera at "
+                f"{np.round(t.camera, 3).tolist()} m")
+        if t.refused is not None:
+            lines.append(f"{head}\n      REFUSED, skipped: {t.refused}")
+            continue
+        lines.append(f"{head}\n      checked transfer, {len(t.waypoints)} waypoint(s)")
+        lines += [f"        -> {deg(q)}" for q in t.waypoints[:-1]]
+    return "\n".join(lines)
+
+
+def ask_before_moving(plan: Any) -> bool:
+    """Show the scan and ask on the terminal; no terminal (a script) counts as no."""
+    print(format_plan(plan))
+    print("The robot will now move to the first view. Keep the emergency stop in hand.")
+    if not sys.stdin.isatty():
+        print("not confirmed: stdin is not a terminal; pass --yes to run unattended",
+              file=sys.stderr)
+        return False
+    try:
+        answer = input("Move the robot? [y/N] ")
+    except EOFError:
+        return False
+    return answer.strip().lower() in ("y", "yes")
 
 
 def summary(metrics: dict[str, Any]) -> str:

@@ -107,6 +107,10 @@ class RunConfig(_Model):
     preset: Literal["default", "paper"] = "default"
     seed: int = 0
     robot: Literal["sim", "franka"] = "sim"
+    franka: str | dict[str, Any] | None = Field(
+        None, description="robot: franka: the cell's real.yaml (a path, relative to this "
+        "file) or its fields inline; it gives the table and the workspace the scene gives in "
+        "simulation (docs/real-robot.md).")
     device: str = Field("cpu", description="Torch device of the field: cpu, cuda, cuda:N.")
     threads: int | None = Field(None, ge=1, description="Torch CPU threads; None: torch's.")
     images: bool = Field(True, description="Write the per-interaction PNGs.")
@@ -160,9 +164,22 @@ def load_run_config(path: str | Path | None = None, **overrides: Any) -> RunConf
             node = node.setdefault(part, {})
         node[leaf] = value
     try:
-        return RunConfig.model_validate(data)
+        config = RunConfig.model_validate(data)
     except ValidationError as exc:
         raise RunConfigError(f"run config from {where}: {_problems(exc)}") from None
+    return _absolute_cell_paths(config, Path(path).parent if path is not None else Path.cwd())
+
+
+def _absolute_cell_paths(config: RunConfig, base: Path) -> RunConfig:
+    """A relative `franka` file (or inline `urdf`) is meant from where it was written: make
+    it absolute, so the recorded config and `--resume` find it from any directory."""
+    cell = config.franka
+    if isinstance(cell, str) and not Path(cell).is_absolute():
+        cell = str((base / cell).resolve())
+    elif isinstance(cell, dict) and isinstance(cell.get("urdf"), str) and not Path(
+            cell["urdf"]).is_absolute():
+        cell = {**cell, "urdf": str((base / cell["urdf"]).resolve())}
+    return config if cell is config.franka else config.model_copy(update={"franka": cell})
 
 
 def dump_run_config(config: RunConfig) -> str:

@@ -1,16 +1,25 @@
 """Putting a run together: config, record, scene, robot, plugins, then the loop.
 
 Everything that can be wrong with the input (unknown scene, mode or strategy, a robot
-without a capability a mode needs, an output folder in use) is found here, before the
-robot moves, and raised as one `SessionError` naming what to fix.
+without a capability a mode needs, an output folder in use, an invalid `real.yaml`) is
+found here, before the robot moves, and raised as one `SessionError` naming what to fix.
+
+On the real Franka (`robot: franka`) the table and workspace come from the cell's
+`real.yaml` instead of a scene file, the scan is planned here first so the operator can
+see it (`plan_scan`: the dry run, and what the first-motion confirmation shows), and a
+lost connection ends the run with its record closed and resumable (`RunStopped`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from probefield.experiment.experimenter import (
     Experimenter,
@@ -26,7 +35,12 @@ from probefield.experiment.run_config import (
     dump_run_config,
     load_run_config,
 )
-from probefield.scenes.loading import SceneError, load_scene
+from probefield.robot.backend import RobotUnavailable
+from probefield.robot.franka.config import RealConfigError, RealRobotConfig, parse_real_config
+from probefield.robot.franka.config import load_real_config as _load_real_file
+from probefield.scenes.loading import LoadedScene, SceneError, load_scene
+from probefield.scenes.schema import RobotBase, Scene, Table
+from probefield_sdk import MotionFailed
 from probefield_sdk.mode_parts import ModeSettingsError
 from probefield_sdk.registry import UnknownMode
 
@@ -40,8 +54,144 @@ class SessionError(RuntimeError):
     """The run cannot start; the message says which input is wrong and how to fix it."""
 
 
+class RunDeclined(SessionError):
+    """The operator did not confirm the first motion; nothing moved."""
+
+
+class RunStopped(RuntimeError):
+    """The run ended early because the robot went away; the record is closed and resumable."""
+
+
+#: Name of the scene a real-robot run reports (the record's folder name and metrics).
+REAL_SCENE_NAME = "franka"
+
+
+def load_cell(config: RunConfig) -> RealRobotConfig:
+    """The real-robot cell of a `robot: franka` run: its `franka:` file or inline fields."""
+    cell = config.franka
+    if cell is None:
+        raise SessionError("robot 'franka' needs the cell's real.yaml: pass --robot-config "
+                           "real.yaml, or set `franka: real.yaml` (or the fields inline) in "
+                           "the run config (docs/real-robot.md)")
+    try:
+        if isinstance(cell, str):
+            return _load_real_file(cell)
+        return parse_real_config(cell, "run config", Path.cwd(), prefix="franka.")
+    except RealConfigError as exc:
+        raise SessionError(str(exc)) from None
+
+
+def real_scene(cell: RealRobotConfig) -> Scene:
+    """The scene the loop plans in on the real robot: the cell's table and workspace.
+
+    Objects are unknown on a real robot (that is what the scan is for) and so is their
+    ground truth, which is why the loop scores nothing there. `Scene` validates a scene
+    *file*, which must have objects to simulate, so the whole is built unvalidated from
+    parts that each validate.
+    """
+    table = Table(size=cell.table_size, height=cell.table_height, center=cell.table_center)
+    robot = RobotBase(workspace_low=cell.workspace.min, workspace_high=cell.workspace.max)
+    return Scene.model_construct(name=REAL_SCENE_NAME, description="real robot cell",
+                                 table=table, robot=robot, objects=[])
+
+
+@dataclass
+class PlannedTransfer:
+    """One scan view's transfer: the joint goal, where the camera will be, the checked
+    waypoints from the previous configuration, or why it is refused (then skipped)."""
+
+    view: int
+    goal: np.ndarray
+    camera: np.ndarray
+    waypoints: list[np.ndarray] = field(default_factory=list)
+    refused: str | None = None
+
+
+@dataclass
+class MotionPlan:
+    """The motions a run makes before its map exists (the scan), from `start`."""
+
+    robot: str
+    start: np.ndarray
+    transfers: list[PlannedTransfer]
+    tool_frames: tuple[str, ...]
+    #: Views on the scan ring; those without a collision-free IK solution are not planned.
+    ring_views: int = 0
+
+    @property
+    def reachable(self) -> int:
+        return sum(t.refused is None for t in self.transfers)
+
+
+def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
+    """The scan's views and each checked transfer, as the loop will run them, moving nothing.
+
+    The same planner calls as `experiment.scan` (same views, same seed, the table as the
+    only obstacle since no map exists yet), chained from the backend's current joints; a
+    refused view is skipped by the run, so the next transfer starts where the last good one
+    ended. A backend with its own pre-motion check (`check_transfer`, the Franka's joint
+    limits and workspace box) is asked too. Motions after the scan depend on the map and
+    are planned, checked the same way, during the run.
+    """
+    from probefield.motion.collision_world import CollisionWorld, TableBox
+    from probefield.motion.kinematics import ArmKinematics
+    from probefield.motion.planner import PlannerSettings, PlanningFailed, plan_joint_path
+    from probefield.motion.scan_views import CAMERA, scan_views
+
+    kinematics = ArmKinematics()  # what the Experimenter plans with
+    t = scene.table
+    world = CollisionWorld(kinematics, TableBox(tuple(t.size), tuple(t.center), t.height,
+                                                t.thickness))
+    centre = np.array([*t.center, t.height])
+    s = config.scan
+    goals = scan_views(kinematics, world, centre, n=s.views, radius=s.radius_m,
+                       height=s.height_m, seed=config.seed)
+    settings = PlannerSettings()
+    here = np.asarray(backend.joint_positions(), dtype=float)
+    start = here.copy()
+    check = getattr(backend, "check_transfer", None)
+    transfers = []
+    for index, goal in enumerate(goals):
+        camera = kinematics.link_transforms_numpy(goal)[kinematics.frame_index[CAMERA], 0]
+        planned = PlannedTransfer(index, np.asarray(goal, float), camera[:3, 3].copy())
+        try:
+            path = plan_joint_path(kinematics, world, here, goal, settings)
+            previous = here
+            for q in path:
+                if check is not None:
+                    check(q, start=previous)
+                previous = np.asarray(q, float)
+            planned.waypoints = [np.asarray(q, float) for q in path]
+            here = planned.waypoints[-1] if planned.waypoints else here
+        except (PlanningFailed, MotionFailed) as exc:
+            planned.refused = str(exc)
+        log.info("scan view %d: %s", index, planned.refused or
+                 f"{len(planned.waypoints)} waypoint(s)")
+        transfers.append(planned)
+    return MotionPlan(config.robot, start, transfers, tuple(backend.tool_frames), s.views)
+
+
+@contextlib.contextmanager
+def _no_traceback_for(kind: type[BaseException]) -> Iterator[None]:
+    """Log a `kind` error the loop reports as one line, not a traceback: a lost robot is an
+    operating condition with a clear message, not a bug to debug."""
+
+    def strip(record: logging.LogRecord) -> bool:
+        if record.exc_info and isinstance(record.exc_info[1], kind):
+            record.exc_info, record.exc_text = None, None
+        return True
+
+    logger = logging.getLogger("probefield.experiment.experimenter")
+    logger.addFilter(strip)
+    try:
+        yield
+    finally:
+        logger.removeFilter(strip)
+
+
 class RunSession:
-    def __init__(self, config: RunConfig, record: RunRecord, resume: bool) -> None:
+    def __init__(self, config: RunConfig, record: RunRecord | None, resume: bool) -> None:
+        """`record` is None only for a session that plans and never runs (`for_dry_run`)."""
         self.config = config
         self.record = record
         self.resume = resume
@@ -63,38 +213,43 @@ class RunSession:
             atomic_write(record.config_path, dump_run_config(config).encode())
             return cls(config, record, resume=True)
         config = load_run_config(config_file, **overrides)
-        root = Path(out) if out is not None else default_out_dir(config)
+        if config.robot == "franka":
+            load_cell(config)  # a bad real.yaml is refused before the record exists
+        root = Path(out) if out is not None else default_out_dir(_named(config))
         return cls(config, RunRecord.create(root, dump_run_config(config)), resume=False)
 
     def describe(self) -> str:
         c = self.config
-        return (f"scene {c.scene}, mode {'+'.join(c.modes)}, {c.interactions} interactions, "
+        where = f"scene {c.scene}"
+        if c.robot == "franka":
+            where = (f"real cell {c.franka}" if isinstance(c.franka, str)
+                     else "real cell (inline franka:)")
+        return (f"{where}, mode {'+'.join(c.modes)}, {c.interactions} interactions, "
                 f"strategy {c.strategy}, preset {c.preset}, seed {c.seed}, robot {c.robot}, "
                 f"device {c.device}")
 
     def run(self, on_event: Callable[[InteractionEvent], None] | None = None,
-            on_phase: Callable[[str], None] | None = None) -> dict[str, Any]:
-        c = self.config
-        torch_threads(c)
-        try:
-            loaded = load_scene(c.scene)
-        except SceneError as exc:
-            raise SessionError(str(exc)) from None
-        from probefield.plugin_host import shared_registry
-        from probefield.selection.strategies import known_strategies
+            on_phase: Callable[[str], None] | None = None,
+            confirm: Callable[[MotionPlan], bool] | None = None) -> dict[str, Any]:
+        """Run the loop. On the real robot, `confirm` (the CLI's prompt; None: --yes) is
+        shown the planned scan and must return True before the first motion.
 
-        registry = shared_registry()
-        for mode_id in c.modes:
-            try:
-                registry.get(mode_id)
-            except UnknownMode as exc:
-                raise SessionError(str(exc)) from None
-        if c.strategy not in known_strategies(registry):
-            raise SessionError(f"unknown strategy {c.strategy!r}; known: "
-                               f"{', '.join(known_strategies(registry))}")
+        Raises SessionError before anything moves, RunDeclined when `confirm` says no,
+        RunStopped when the robot goes away mid-run (the record then says `robot_lost`).
+        """
+        c = self.config
+        if self.record is None:
+            raise SessionError("this session was prepared for a dry run only")
+        torch_threads(c)
+        loaded, registry = self._inputs()
         backend = self._backend(loaded, registry)
         sink = None
         try:
+            if c.robot == "franka" and confirm is not None:
+                plan = plan_scan(c, loaded.scene, backend)
+                if not confirm(plan):
+                    raise RunDeclined(f"the first motion was not confirmed; nothing moved "
+                                      f"(start again, or --resume {self.record.root})")
             if c.rerun:
                 from probefield.experiment.rerun_sink import RerunSink, RerunUnavailable
 
@@ -108,14 +263,77 @@ class RunSession:
                                             on_phase=on_phase, sink=sink)
             except (RunRefused, RunConfigError, ModeSettingsError) as exc:
                 raise SessionError(str(exc)) from None
-            return experimenter.run(resume=self.resume)
+            try:
+                with _no_traceback_for(RobotUnavailable):
+                    return experimenter.run(resume=self.resume)
+            except RobotUnavailable as exc:
+                metrics = self.record.metrics() or {}
+                self.record.write_metrics({**metrics, "status": "robot_lost",
+                                           "error": str(exc)})
+                raise RunStopped(f"{exc}; the run stopped, the record holds every finished "
+                                 f"interaction: continue with 'probefield run --resume "
+                                 f"{self.record.root}' once the robot is back") from None
         finally:
             backend.close()
 
-    def _backend(self, loaded: Any, registry: Any) -> Any:
+    def dry_run(self) -> MotionPlan:
+        """The scan plan from the robot's current joints, moving nothing (`--dry-run`)."""
+        loaded, registry = self._inputs()
+        backend = self._backend(loaded, registry, sensing=False)
+        try:
+            return plan_scan(self.config, loaded.scene, backend)
+        finally:
+            backend.close()
+
+    @classmethod
+    def for_dry_run(cls, *, config_file: str | Path | None = None,
+                    overrides: dict[str, Any] | None = None) -> RunSession:
+        """A session that only plans: no record is created."""
+        overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
+        return cls(load_run_config(config_file, **overrides), None, resume=False)
+
+    def _inputs(self) -> tuple[LoadedScene, Any]:
+        """The scene (the real cell's, on the Franka) and the plugin registry, checked."""
+        c = self.config
+        if c.robot == "franka":
+            source = Path(c.franka) if isinstance(c.franka, str) else Path.cwd()
+            loaded = LoadedScene(real_scene(load_cell(c)), source)
+        else:
+            try:
+                loaded = load_scene(c.scene)
+            except SceneError as exc:
+                raise SessionError(str(exc)) from None
+        from probefield.plugin_host import shared_registry
+        from probefield.selection.strategies import known_strategies
+
+        registry = shared_registry()
+        for mode_id in c.modes:
+            try:
+                registry.get(mode_id)
+            except UnknownMode as exc:
+                raise SessionError(str(exc)) from None
+        if c.strategy not in known_strategies(registry):
+            raise SessionError(f"unknown strategy {c.strategy!r}; known: "
+                               f"{', '.join(known_strategies(registry))}")
+        return loaded, registry
+
+    def _backend(self, loaded: Any, registry: Any, sensing: bool = True) -> Any:
         if self.config.robot == "franka":
-            raise SessionError("robot 'franka': the real-robot backend is not part of this "
-                               "installation yet; run with --robot sim")
+            try:
+                from probefield.robot.franka.backend import FrankaBackend
+
+                return FrankaBackend(load_cell(self.config), open_camera=sensing)
+            except ImportError as exc:
+                raise SessionError(str(exc)) from None
+            except RobotUnavailable as exc:
+                raise SessionError(str(exc)) from None
         from probefield.sim.factory import make_sim_robot
 
         return make_sim_robot(loaded, seed=self.config.seed, registry=registry)
+
+
+def _named(config: RunConfig) -> RunConfig:
+    """The config as the record's folder name should read it (the real cell has no scene)."""
+    if config.robot == "franka":
+        return config.model_copy(update={"scene": REAL_SCENE_NAME})
+    return config

@@ -15,6 +15,15 @@ from probefield.robot.rgbd import RGBDFrame
 from probefield_sdk import GuardedMove, MotionTrace, Pose
 
 
+class RobotUnavailable(RuntimeError):
+    """The robot stopped answering (network lost, controller gone): nothing more can move.
+
+    Not an `InteractionFailed` on purpose: a lost connection says nothing about the target
+    being tried, so it must not be recorded as a failed interaction and masked; it ends the
+    run, whose record stays resumable once the robot is back.
+    """
+
+
 @runtime_checkable
 class RobotBackend(Protocol):
     @property

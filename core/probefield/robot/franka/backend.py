@@ -24,10 +24,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from probefield.motion.kinematics import ArmKinematics
+from probefield.robot.backend import RobotUnavailable
 from probefield.robot.franka.camera import Camera, RealSenseCamera
-from probefield.robot.franka.config import RealRobotConfig
+from probefield.robot.franka.config import CameraConfig, RealRobotConfig, SensorDriver
 from probefield.robot.rgbd import RGBDFrame
 from probefield_sdk import GuardedMove, MotionFailed, MotionTrace, Pose, SensorFault
+from probefield_sdk.references import resolve_reference
 
 log = logging.getLogger(__name__)
 
@@ -76,11 +78,13 @@ class FrankaBackend:
         kinematics: ArmKinematics | None = None,
         robot: Any | None = None,
         open_camera: bool = True,
+        sensors: dict[str, Any] | None = None,
     ) -> None:
-        """Connect to the robot (and the camera, when one is configured).
+        """Connect to the robot (and the camera and sensors `real.yaml` configures).
 
-        `robot` and `camera` let a test or a dry run pass stand-ins; `open_camera=False`
-        skips the RealSense even when `real.yaml` names one.
+        `robot`, `camera` and `sensors` (capability -> object whose `read()` gives one
+        reading) let a test pass stand-ins; `open_camera=False` skips the camera and the
+        sensors (a dry run or a connection check needs neither).
         """
         self.config = config
         self._franky = import_franky()
@@ -91,9 +95,18 @@ class FrankaBackend:
         if robot is None:
             robot = self._connect()
         self.robot = robot
-        if camera is None and open_camera and config.camera is not None:
-            camera = RealSenseCamera(config.camera)
-        self.camera = camera
+        self.camera: Camera | None = None
+        self._sensors: dict[str, Any] = {}
+        try:
+            if camera is None and open_camera and config.camera is not None:
+                camera = open_camera_from(config.camera)
+            self.camera = camera
+            if sensors is None and open_camera:
+                sensors = {name: _SensorReader(driver) for name, driver in config.sensors.items()}
+            self._sensors = dict(sensors or {})
+        except BaseException:
+            self.close()  # a camera or sensor that fails to open must not leave the arm held
+            raise
 
     def _connect(self) -> Any:
         franky, cfg = self._franky, self.config
@@ -106,8 +119,9 @@ class FrankaBackend:
                 f"{error}; run a PREEMPT_RT kernel (docs/real-robot.md) or set realtime: "
                 "ignore for a simulator", reason="robot_unavailable") from error
         except franky.NetworkException as error:
-            raise MotionFailed(f"cannot reach the robot at {cfg.robot_host}: {error}",
-                               reason="robot_unavailable") from error
+            raise RobotUnavailable(f"cannot reach the robot at {cfg.robot_host}: {error}; "
+                                   "check the cable, the IP and that FCI is active in Desk"
+                                   ) from error
         robot.relative_dynamics_factor = cfg.limits.relative_dynamics_factor
         robot.recover_from_errors()
         lim = cfg.limits
@@ -121,14 +135,26 @@ class FrankaBackend:
 
     @property
     def capabilities(self) -> frozenset[str]:
-        return frozenset({"wrench", *(("rgbd",) if self.camera is not None else ())})
+        return frozenset({"wrench", *(("rgbd",) if self.camera is not None else ()),
+                          *self._sensors})
 
     @property
     def tool_frames(self) -> tuple[str, ...]:
         return tuple(self.kinematics.tools)
 
+    def _state(self) -> Any:
+        """The robot state; a dead connection (franky raises a bare RuntimeError when its
+        state stream times out) becomes RobotUnavailable."""
+        if self.robot is None:
+            raise RobotUnavailable("the connection to the robot is closed")
+        try:
+            return self.robot.state
+        except (RuntimeError, self._franky.NetworkException) as error:
+            raise RobotUnavailable(f"lost the connection to the robot at "
+                                   f"{self.config.robot_host}: {error}") from error
+
     def joint_positions(self) -> NDArray[np.float64]:
-        return np.asarray(self.robot.current_joint_positions, dtype=float).copy()
+        return np.asarray(self._state().q, dtype=float).copy()
 
     def _frame(self, q: NDArray, frame: str) -> NDArray[np.float64]:
         if frame not in self.kinematics.frame_index:
@@ -169,12 +195,14 @@ class FrankaBackend:
 
     def read_wrench(self) -> NDArray[np.float64]:
         """External wrench on the tool (world frame; torque about the robot's K frame)."""
-        raw = np.asarray(self.robot.state.O_F_ext_hat_K, dtype=float)
+        raw = np.asarray(self._state().O_F_ext_hat_K, dtype=float)
         return self.config.wrench_sign * raw
 
     def read_sensor(self, name: str) -> NDArray[np.float64]:
         if name == "wrench":
             return self.read_wrench()
+        if name in self._sensors:
+            return np.atleast_1d(np.asarray(self._sensors[name].read(), dtype=float))
         raise SensorFault(f"the Franka backend has no sensor {name!r}; it has "
                           f"{sorted(self.capabilities)}", reason="no_sensor")
 
@@ -186,7 +214,13 @@ class FrankaBackend:
             raise MotionFailed(f"{what} {np.round(point, 3)} is outside the workspace box "
                                f"{cfg.workspace.min} .. {cfg.workspace.max}", reason="workspace")
 
-    def _check_joint_path(self, goal: NDArray) -> NDArray[np.float64]:
+    def check_transfer(self, goal: NDArray, start: NDArray | None = None
+                       ) -> NDArray[np.float64]:
+        """The checks `move_joints` makes before sending a transfer from `start` (default:
+        the current joints) to `goal`: joint limits, and every tool frame along the straight
+        joint path inside the workspace box. Returns the goal clipped to the limits; raises
+        MotionFailed. Public so a dry run reports exactly what a real run would refuse."""
+        goal = np.asarray(goal, dtype=float).reshape(-1)
         if goal.shape != self._lower.shape:
             raise MotionFailed(f"joint goal has {goal.size} values, the arm has "
                                f"{self._lower.size}", reason="joint_limits")
@@ -194,7 +228,7 @@ class FrankaBackend:
                 goal > self._upper + LIMIT_SLACK_RAD):
             raise MotionFailed("joint goal outside the joint limits", reason="joint_limits")
         goal = np.clip(goal, self._lower, self._upper)
-        start = self.joint_positions()
+        start = self.joint_positions() if start is None else np.asarray(start, dtype=float)
         for s in np.linspace(0.0, 1.0, PATH_CHECK_SAMPLES)[1:]:
             q = start + s * (goal - start)
             for tool in self.tool_frames:
@@ -203,18 +237,34 @@ class FrankaBackend:
 
     # -- motion -------------------------------------------------------------------------
 
-    def _recover(self, error: Exception, what: str) -> MotionFailed:
+    def _recover(self, error: Exception, what: str) -> Exception:
+        """What to raise after franky raised `error` during `what`.
+
+        A reflex or a rejected command is recovered from and fails this interaction only
+        (MotionFailed); a network error, or a recovery that cannot reach the robot, ends the
+        run (RobotUnavailable): nothing can move until a person reconnects it.
+        """
+        lost = RobotUnavailable(f"{what}: lost the connection to the robot at "
+                                f"{self.config.robot_host}: {error}")
+        if isinstance(error, self._franky.NetworkException):
+            return lost
         log.warning("%s failed on the robot: %s; recovering", what, error)
         try:
             self.robot.recover_from_errors()
+        except self._franky.NetworkException:
+            return lost
         except Exception as again:  # the failure to report is the first one
             log.error("automatic error recovery failed: %s", again)
         return MotionFailed(f"{what} stopped by the robot: {error}", reason="robot_error")
 
+    def _errors(self) -> tuple[type[BaseException], ...]:
+        f = self._franky
+        return (f.ControlException, f.CommandException, f.NetworkException)
+
     def move_joints(self, goal: NDArray, *, speed_scale: float = 0.4) -> None:
         """Joint motion to `goal` (franky's jerk-limited profile); stops on contact force."""
         franky = self._franky
-        goal = self._check_joint_path(np.asarray(goal, dtype=float).reshape(-1))
+        goal = self.check_transfer(goal)
         factor = float(np.clip(speed_scale, 1e-3, self.config.limits.max_speed_scale))
         motion = franky.JointMotion(goal.tolist(), relative_dynamics_factor=factor)
         limit = self.config.limits.transfer_force_limit
@@ -225,7 +275,7 @@ class FrankaBackend:
         motion.add_reaction(reaction)
         try:
             self.robot.move(motion)
-        except (franky.ControlException, franky.CommandException) as error:
+        except self._errors() as error:
             raise self._recover(error, "joint motion") from error
         if fired:
             raise MotionFailed(f"transfer motion stopped by a {fired[0]:.1f} N contact",
@@ -285,7 +335,7 @@ class FrankaBackend:
                                f"more than {cfg.max_below_table} m below the table",
                                reason="workspace")
 
-        ee0 = np.asarray(self.robot.state.O_T_EE.matrix, dtype=float)
+        ee0 = np.asarray(self._state().O_T_EE.matrix, dtype=float)
         motion = franky.CartesianImpedanceTrackingMotion(
             translational_stiffness=stiffness,
             rotational_stiffness=cfg.limits.rotational_stiffness)
@@ -314,7 +364,7 @@ class FrankaBackend:
                 moving = travel < move.distance
                 twist = franky.Twist(move.direction * (speed if moving else 0.0), np.zeros(3))
                 motion.set_reference(franky.CartesianReference(franky.Affine(target), twist))
-                state = self.robot.state
+                state = self._state()
                 q = np.asarray(state.q, dtype=float)
                 t_s.append(t)
                 positions.append(self._frame(q, move.tool)[:3, 3].copy())
@@ -334,14 +384,14 @@ class FrankaBackend:
                 self.robot.poll_motion()
                 time.sleep(max(0.0, period - (time.monotonic() - start - t)))
             self._release(motion)
-        except (franky.ControlException, franky.CommandException) as error:
+        except self._errors() as error:
             raise self._recover(error, "guarded move") from error
         return self._trace(t_s, positions, commanded, wrenches, stop)
 
     def _release(self, motion: Any) -> None:
         """Setpoint to the measured pose, then ramp the torque loop down (TorqueStopMotion)."""
         franky = self._franky
-        here = np.asarray(self.robot.state.O_T_EE.matrix, dtype=float)
+        here = np.asarray(self._state().O_T_EE.matrix, dtype=float)
         motion.set_reference(franky.CartesianReference(franky.Affine(here)))
         time.sleep(RELEASE_S)
         self.robot.move(franky.TorqueStopMotion(), asynchronous=True)
@@ -360,12 +410,45 @@ class FrankaBackend:
         if self.camera is not None:
             self.camera.close()
             self.camera = None
-        robot, self.robot = self.robot, None
+        for name, sensor in self._sensors.items():
+            try:
+                sensor.close()
+            except Exception as error:  # closing must not raise over the caller's own error
+                log.warning("closing sensor %s: %s", name, error)
+        self._sensors = {}
+        robot, self.robot = getattr(self, "robot", None), None
         if robot is not None:
             try:
                 robot.stop()  # a no-op when idle; poll_motion cannot tell (see guarded_move)
             except Exception as error:  # closing must not raise over the caller's own error
                 log.warning("stopping the robot on close: %s", error)
+
+
+def open_camera_from(config: CameraConfig) -> Camera:
+    """The configured camera: `driver`'s factory with its options, else the RealSense."""
+    if config.driver is None:
+        return RealSenseCamera(config)
+    camera = resolve_reference(config.driver)(**config.options)
+    if not isinstance(camera, Camera):
+        raise TypeError(f"camera driver {config.driver} returned {type(camera).__name__}, "
+                        "which has no capture() and close()")
+    return camera
+
+
+class _SensorReader:
+    """A sensor driver from `real.yaml`, read through the method the config names."""
+
+    def __init__(self, spec: SensorDriver) -> None:
+        self.driver = resolve_reference(spec.driver)(**spec.options)
+        self._read = getattr(self.driver, spec.read)
+
+    def read(self) -> Any:
+        return self._read()
+
+    def close(self) -> None:
+        close = getattr(self.driver, "close", None)
+        if close is not None:
+            close()
 
 
 def _torch_float64() -> Any:

@@ -8,7 +8,7 @@ file and the field, instead of surfacing as a motion that goes somewhere unexpec
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import yaml
@@ -94,8 +94,16 @@ class Workspace(_Strict):
 
 
 class CameraConfig(_Strict):
-    """The wrist RealSense. `serial` None means the only one connected."""
+    """The wrist camera: a RealSense by default (`serial` None: the only one connected).
 
+    `driver` names another camera instead, as a `"module:attr"` factory called with
+    `options` that returns an object with `capture() -> CameraImage` and `close()` (the
+    `Camera` protocol): a different RGB-D sensor, or a simulator standing in for the
+    RealSense in tests. The RealSense fields are then unused.
+    """
+
+    driver: str | None = Field(None, pattern=r"^[\w.]+:[\w.]+$")
+    options: dict[str, Any] = Field(default_factory=dict)
     serial: str | None = None
     width: int = Field(640, gt=0)
     height: int = Field(480, gt=0)
@@ -103,6 +111,20 @@ class CameraConfig(_Strict):
     #: Auto-exposure settles over the first frames; they are read and dropped on start.
     warmup_frames: int = Field(30, ge=0)
     timeout_ms: int = Field(2000, gt=0)
+
+
+class SensorDriver(_Strict):
+    """A sensor on the arm, served to modes as the capability it is registered under.
+
+    A mode asks `robot.read_sensor("spectrometer")`; `real.yaml` says which driver answers:
+    `driver` is a `"module:attr"` factory called with `options` (e.g.
+    `probefield_spectro.hardware:AS7265xI2C`), and `read` the method returning one reading
+    (the spectro plugin serves raw counts: `read_raw`).
+    """
+
+    driver: str = Field(pattern=r"^[\w.]+:[\w.]+$")
+    options: dict[str, Any] = Field(default_factory=dict)
+    read: str = Field("read", pattern=r"^[A-Za-z_]\w*$")
 
 
 class Limits(_Strict):
@@ -150,6 +172,11 @@ class RealRobotConfig(_Strict):
     hand_eye: HandEye | None = None
     #: Table surface height in the robot base frame (m).
     table_height: float
+    #: Centre (x, y) of the table top in the robot base frame (m): the scan's views aim at
+    #: it, so put it where the objects are.
+    table_center: tuple[float, float] = (0.5, 0.0)
+    #: Table top size (x, y) (m): the planner's table obstacle.
+    table_size: tuple[float, float] = Field((1.2, 0.9))
     #: How far below the table a guarded move's setpoint may go (m): pressing needs a little.
     max_below_table: float = Field(0.02, ge=0, le=0.1)
     #: Travel height above the table for transfers between low poses (m).
@@ -164,6 +191,18 @@ class RealRobotConfig(_Strict):
     guarded_rate_hz: float = Field(200.0, ge=20, le=1000)
     #: A custom URDF (calibrated tool offsets); None uses the packaged one.
     urdf: Path | None = None
+    #: Sensor capabilities beyond the wrench (spectrometer, thermometer, ...), by name.
+    sensors: dict[str, SensorDriver] = Field(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _sensor_names(self) -> RealRobotConfig:
+        reserved = {"wrench", "rgbd"} & set(self.sensors)
+        if reserved:
+            raise ValueError(f"`sensors` may not redefine the built-in capabilities "
+                             f"{sorted(reserved)}")
+        if any(v <= 0 for v in self.table_size):
+            raise ValueError(f"`table_size` must be positive, got {list(self.table_size)}")
+        return self
 
     @model_validator(mode="after")
     def _table_in_workspace(self) -> RealRobotConfig:
@@ -183,16 +222,23 @@ def load_real_config(path: str | Path) -> RealRobotConfig:
         raise RealConfigError(f"{path}: cannot read: {error}") from error
     except yaml.YAMLError as error:
         raise RealConfigError(f"{path}: not valid YAML: {error}") from error
+    return parse_real_config(raw, str(path), path.parent)
+
+
+def parse_real_config(raw: Any, where: str, base: Path, prefix: str = "") -> RealRobotConfig:
+    """Validate already-loaded fields of `real.yaml` (a file's, or a run config's inline
+    `franka:` section, then `prefix` is `franka.`); a relative `urdf` is taken from `base`."""
     if not isinstance(raw, dict):
-        raise RealConfigError(f"{path}: expected a mapping of fields, got {type(raw).__name__}")
+        raise RealConfigError(f"{where}: {prefix.rstrip('.') or '(top level)'}: expected a "
+                              f"mapping of fields, got {type(raw).__name__}")
     try:
         config = RealRobotConfig.model_validate(raw)
     except ValidationError as error:
         lines = []
         for item in error.errors():
             field = ".".join(str(p) for p in item["loc"]) or "(top level)"
-            lines.append(f"{path}: {field}: {item['msg']}")
+            lines.append(f"{where}: {prefix}{field}: {item['msg']}")
         raise RealConfigError("\n".join(lines)) from None
     if config.urdf is not None and not config.urdf.is_absolute():
-        config = config.model_copy(update={"urdf": (path.parent / config.urdf).resolve()})
+        config = config.model_copy(update={"urdf": (base / config.urdf).resolve()})
     return config
