@@ -13,6 +13,10 @@ from pathlib import Path
 
 import pytest
 
+# a test module that imports mujoco before probefield would otherwise get the GLFW backend,
+# which needs a display; probefield sets the same default when it is imported first
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 GOOD_MANIFEST = """
 import numpy as np
 

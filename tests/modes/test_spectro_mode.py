@@ -264,7 +264,9 @@ def test_feasible_pixels_are_on_the_box_off_its_edges_and_face_the_camera() -> N
     assert mask.dtype == bool and mask.shape == maps.shape and mask.any()
     assert not np.any(mask & ~maps.valid)
     assert not np.any(mask & maps.boundary)
-    assert np.all(maps.height[mask] > 0.005), "no table pixel may be feasible"
+    assert np.all(maps.height[mask] > SpectroSettings().min_height_m)
+    table = maps.valid & (maps.height < 1e-3) & (maps.normals[..., 2] > 0.9)
+    assert table.any() and not np.any(mask & table), "no table pixel may be feasible"
     top = maps.usable() & (maps.normals[..., 2] > 0.9) & (maps.height > 0.09)
     assert np.any(mask & top)
     strict = FacingFlatSurface(SpectroSettings(max_view_angle_deg=50.0))(maps)

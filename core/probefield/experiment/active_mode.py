@@ -10,7 +10,7 @@ import numpy as np
 
 from probefield.experiment.run_config import RunConfig, RunConfigError
 from probefield.feasibility.mask import FeasibilityMask, QueryMask
-from probefield.feasibility.rules import OffBoundaries, OffTablePlane, ReachRule, WorkspaceRule
+from probefield.feasibility.rules import OffBoundaries, ReachRule, WorkspaceRule
 from probefield.field.heads import HeadSpec
 from probefield.scenes.schema import Scene
 from probefield.selection.strategies import make_strategy
@@ -80,10 +80,11 @@ def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene
         raise RunRefused(f"modes {mode_id!r} and {others[0]!r} both map property "
                          f"{head.name!r}; run them separately")
     robot = scene.robot
+    # the table is left out in each view's query mask, from the table model (measured depth
+    # and colour): a height rule on the rendered geometry would also take in flat cloth
     rules = [parts.feasibility, WorkspaceRule(tuple(robot.workspace_low),
                                               tuple(robot.workspace_high)),
-             ReachRule((0.0, 0.0), config.selection.reach_m), OffTablePlane(),
-             OffBoundaries()]
+             ReachRule((0.0, 0.0), config.selection.reach_m), OffBoundaries()]
     try:
         strategy = make_strategy(config.strategy, registry,
                                  **(config.strategy_options

@@ -45,6 +45,7 @@ from probefield.experiment.scoring import (
     score_view,
     truth_for_head,
 )
+from probefield.experiment.table_model import TableModel
 from probefield.experiment.view_maps import ViewMaps, render_view_maps
 from probefield.experiment.views import LoopView, visible_pixel
 from probefield.feasibility.mask import QueryMask
@@ -135,6 +136,7 @@ class Experimenter:
         self.trainer = FieldTrainer(field_config, heads, seed=config.seed)
         self.disturbance = DisturbanceDetector(config.disturbance.surge)
         self.views: list[LoopView] = []
+        self.table = TableModel(scene.table.height)  # its colour is learned from the scan
         self.mesh: Any = None
         self._mesh_stale = False
         self.table_classes = {m.head.name: int(m.background) for m in self.modes
@@ -212,9 +214,9 @@ class Experimenter:
         with self._timed("scan"):
             self.views = scan(self.robot, self.trainer, self.scene, c.scan.views,
                               c.scan.radius_m, c.scan.height_m, c.seed)
+            self.table = TableModel.fit([v.frame for v in self.views], self.scene.table.height)
             for mode in self.modes:
-                mode.queries = {v.keyframe: QueryMask(v.small_shape(c.selection.width))
-                                for v in self._query_views()}
+                mode.queries = {v.keyframe: self._new_query(v) for v in self._query_views()}
             self._label_table()
         seconds = min(refit_s, c.scan.geometry_s) if refit_s is not None else c.scan.geometry_s
         self.on_phase(f"fitting geometry ({seconds:.0f} s)")
@@ -231,10 +233,18 @@ class Experimenter:
             return self.views[:1]
         return list(self.views)
 
+    def _new_query(self, view: LoopView) -> QueryMask:
+        """A query mask of `view` with the table (and what is too low to tell from it) out."""
+        width = self.config.selection.width
+        query = QueryMask(view.small_shape(width))
+        query.mark_mask(self.table.frame_masks(view.frame, view.step(width)).not_actionable,
+                        "table")
+        return query
+
     def _label_table(self) -> None:
-        """The table plane is known from geometry: label it as each head's background."""
+        """The table model knows the table top: label it as each head's background."""
         for view in self.views:
-            mask = view.table_mask(self.scene.table.height)
+            mask = self.table.frame_masks(view.frame).table
             if not mask.any():
                 continue
             for mode in self.modes:
@@ -303,7 +313,8 @@ class Experimenter:
                                      self.scene.table.height, self.table_classes,
                                      self._measured_points(),
                                      self.config.selection.coverage_m,
-                                     self.config.selection.categorical_coverage)
+                                     self.config.selection.categorical_coverage,
+                                     table=self.table)
                     for v in self._query_views()]
 
     def _measured_points(self) -> dict[str, np.ndarray]:
@@ -606,7 +617,7 @@ class Experimenter:
                           mode_id: str | None = None) -> QueryMask:
         """A fresh query mask of `view` with the points already tried masked."""
         width = self.config.selection.width
-        query = QueryMask(view.small_shape(width))
+        query = self._new_query(view)
         step = view.step(width)
         for entry in entries if entries is not None else self.entries:
             if mode_id is not None and entry["mode"] != mode_id:
@@ -630,7 +641,8 @@ class Experimenter:
             return point, None
         with self.trainer.lock:
             maps = render_view_maps(self.trainer.field, view, self.config.selection.width,
-                                    self.scene.table.height, self.table_classes)
+                                    self.scene.table.height, self.table_classes,
+                                    table=self.table)
         scores = score_view(maps, self.scene, self.trainer.heads, self.config.selection.width)
         self._alias(point, scores)
         return point, maps
@@ -685,7 +697,7 @@ class Experimenter:
             with self.trainer.lock:
                 fresh = render_view_maps(self.trainer.field, maps.view,
                                          self.config.selection.width, self.scene.table.height,
-                                         self.table_classes)
+                                         self.table_classes, table=self.table)
         head = mode.head
         truth = None
         if maps.view.truth is not None:
@@ -710,7 +722,7 @@ class Experimenter:
                 with self.trainer.lock:
                     self.heldout = score_heldout(self.backend, self.trainer.field, self.scene,
                                                  self.config.selection.width,
-                                                 self.table_classes)
+                                                 self.table_classes, self.table)
             self._save_checkpoint()
             self._write_meshes()
             if self.config.images:

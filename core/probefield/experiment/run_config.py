@@ -67,11 +67,11 @@ class SelectionConfig(_Model):
     coverage_m: float = Field(0.05, gt=0.0, description="Continuous heads: the selection score "
                               "is at least 1 - exp(-(d / coverage_m)^2), d the distance to the "
                               "nearest measurement (beyond the paper).")
-    categorical_coverage: float = Field(0.0, ge=0.0, le=1.0, description="Categorical heads: "
+    categorical_coverage: float = Field(0.5, ge=0.0, le=1.0, description="Categorical heads: "
                                         "also rank by this weight times that coverage term, "
                                         "so objects far from every measurement get asked "
-                                        "even when the map is (falsely) confident; 0: the "
-                                        "paper's pure entropy.")
+                                        "even when the map is (falsely) confident (beyond "
+                                        "the paper); 0: the paper's pure entropy.")
     confident_below: float | None = Field(None, ge=0.0, le=1.0, description="Stop early when "
                                           "no pixel the mode could act on has a normalised "
                                           "uncertainty above this; None: always run all "

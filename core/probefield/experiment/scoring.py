@@ -15,6 +15,7 @@ from probefield.experiment.metrics import (
     miou,
     to_head_classes,
 )
+from probefield.experiment.table_model import TableModel
 from probefield.experiment.view_maps import ViewMaps, render_view_maps
 from probefield.experiment.views import LoopView
 from probefield.field.heads import HeadSpec
@@ -72,7 +73,8 @@ def mean_uncertainty(maps: ViewMaps, head: str, table_height_margin: float = 0.0
 
 
 def score_heldout(backend: Any, field_net: PropertyField, scene: Scene, width: int,
-                  table_classes: dict[str, int]) -> dict[str, Any]:
+                  table_classes: dict[str, int], table: TableModel | None = None,
+                  ) -> dict[str, Any]:
     """Scores from the scene's fixed cameras, views the field never trained on ({} when the
     backend has none), averaged over them."""
     cameras = list(getattr(getattr(backend, "world", None), "view_cameras", []))
@@ -82,7 +84,8 @@ def score_heldout(backend: Any, field_net: PropertyField, scene: Scene, width: i
     for camera in cameras:
         frame = backend.capture(camera)
         view = LoopView(np.zeros(7), frame, -1, backend.ground_truth(frame))
-        maps = render_view_maps(field_net, view, width, scene.table.height, table_classes)
+        maps = render_view_maps(field_net, view, width, scene.table.height, table_classes,
+                                table=table)
         for head, values in score_view(maps, scene, field_net.specs, width).items():
             for key, value in values.items():
                 scores.setdefault(f"{head}.{key}", []).append(value)

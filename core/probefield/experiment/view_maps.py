@@ -1,7 +1,8 @@
 """One view of the field as the loop uses it: surface geometry and per-head maps.
 
 For a categorical head the table prior applies (above the table plane the table class is
-ruled out); its `score` is the normalised entropy. For a continuous head `score` is the
+ruled out, and pixels the table model recognises are the table); its `score` is the
+normalised entropy. For a continuous head `score` is the
 ensemble spread divided by the head's range, so both kinds rank on a 0..1 scale.
 """
 
@@ -12,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.experiment.table_model import TableModel
 from probefield.experiment.views import LoopView
 from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
@@ -54,8 +56,13 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
                      table_classes: dict[str, int],
                      measured: dict[str, NDArray] | None = None,
                      coverage_m: float = COVERAGE_M,
-                     categorical_coverage: float = 0.0) -> ViewMaps:
+                     categorical_coverage: float = 0.0,
+                     table: TableModel | None = None) -> ViewMaps:
     """Render `view` at about `width` px, guided by its measured depth.
+
+    `table` tells the table top from the view's measured depth and colour; without it the
+    table is whatever is low and faces up in the rendered geometry (`table_plane`), which
+    also takes in anything lying flat on the table.
 
     `measured` holds, per head, the 3D points measured so far (N, 3); see `coverage`,
     which a continuous head's score always includes and a categorical head's with the
@@ -69,9 +76,14 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
                            table_height)
     heights = np.where(surface.valid, surface.height, np.nan)
     out = ViewMaps(view, rendered, surface, view.small(view.frame.rgb, width), depth)
+    if table is not None:
+        verdict = table.frame_masks(view.frame, view.step(width))
+        plane, off = verdict.table, verdict.off_table
+    else:
+        plane, off = table_plane(heights, surface.normals), None
     for name, spec in field_net.specs.items():
-        out.heads[name] = head_maps(rendered, spec, heights, table_classes.get(name),
-                                    table_plane(heights, surface.normals))
+        out.heads[name] = head_maps(rendered, spec, heights, table_classes.get(name), plane,
+                                    off)
         weight = 1.0 if spec.kind == "continuous" else categorical_coverage
         if measured is not None and weight > 0:
             far = weight * coverage(surface.points, measured.get(name), coverage_m)
@@ -96,12 +108,14 @@ def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArr
 
 
 def head_maps(rendered: RenderedView, spec: HeadSpec, heights: NDArray,
-              table_class: int | None, plane: NDArray[np.bool_] | None = None) -> HeadMaps:
+              table_class: int | None, plane: NDArray[np.bool_] | None = None,
+              off_table: NDArray[np.bool_] | None = None) -> HeadMaps:
     valid = rendered.valid
     if spec.kind == "categorical":
         probs = rendered.probabilities[spec.name]
         if table_class is not None:
-            probs, entropy = restrict_table_class(probs, heights, table_class, plane=plane)
+            probs, entropy = restrict_table_class(probs, heights, table_class, plane=plane,
+                                                  off_table=off_table)
         else:
             p = np.clip(probs, 1e-12, 1.0)
             entropy = -(p * np.log(p)).sum(-1) / np.log(p.shape[-1])

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame, back_project
+from probefield.robot.rgbd import RGBDFrame
 
 
 @dataclass
@@ -44,12 +44,6 @@ class LoopView:
         """(u, v) in native continuous pixel coordinates of a selection pixel's centre."""
         step = self.step(width)
         return (col + 0.5) * step, (row + 0.5) * step
-
-    def table_mask(self, table_height: float, margin: float = 0.01) -> NDArray[np.bool_]:
-        """Measured pixels on the table plane (native resolution), for the automatic label."""
-        k = self.frame.intrinsics
-        points = back_project(self.frame.depth, self.frame.pose, (k.fx, k.fy, k.cx, k.cy))
-        return (self.frame.depth > 0) & (points[..., 2] - table_height < margin)
 
 
 def project(point: NDArray, frame: RGBDFrame) -> tuple[float, float, float] | None:

@@ -18,6 +18,7 @@ TABLE_MARGIN_M = 0.01
 def restrict_table_class(
     probabilities: NDArray, heights: NDArray, table_class: int,
     margin: float = TABLE_MARGIN_M, *, plane: NDArray[np.bool_] | None = None,
+    off_table: NDArray[np.bool_] | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(probabilities, normalised entropy) with the table class removed above the plane.
 
@@ -25,11 +26,13 @@ def restrict_table_class(
     as is). Entropy is divided by log of the number of classes still possible. Pixels of
     `plane` (see `table_plane`) are the table outright: the experiment loop labels the
     plane `table` from geometry anyway, and this keeps labels of objects from bleeding onto
-    the table around them in the map.
+    the table around them in the map. `off_table`, where given, says where the table is
+    ruled out instead of the height margin (the experiment loop's table model also rules
+    it out on flat things of another colour).
     """
     p = np.array(probabilities, dtype=float)
     known = np.nan_to_num(heights, nan=-np.inf)
-    above = known > margin
+    above = known > margin if off_table is None else np.asarray(off_table, dtype=bool)
     p[above, table_class] = 0.0
     if plane is not None:
         on_plane = np.asarray(plane, dtype=bool) & ~above

@@ -35,7 +35,7 @@ class SpectroSettings(BaseModel):
         "the camera; grazing views give unreliable normals.",
     )
     min_height_m: float = Field(
-        default=0.005, ge=0.0,
+        default=0.002, ge=0.0,
         description="Points closer than this to the table top are the table's, labelled "
         "automatically and never probed.",
     )

@@ -1,0 +1,113 @@
+"""The table model: the table top is near its plane and of its colour; cloth on it is not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from probefield.experiment.table_model import MIN_FLOOR_M, TableModel
+from probefield.robot.rgbd import Intrinsics, RGBDFrame
+
+H, W = 120, 160
+GREY = (200, 200, 196)
+BURGUNDY = (139, 45, 58)
+
+
+def _top_down(heights: np.ndarray, rgb: np.ndarray, noise_m: float = 0.0007,
+              seed: int = 0) -> RGBDFrame:
+    """A camera 0.5 m above a table at z = 0, looking straight down."""
+    rng = np.random.default_rng(seed)
+    depth = (0.5 - heights + rng.normal(0.0, noise_m, heights.shape)).astype(np.float32)
+    pose = np.eye(4)
+    pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    pose[2, 3] = 0.5
+    return RGBDFrame(rgb, depth, pose, Intrinsics(W, H, 150.0, 150.0, W / 2, H / 2), 0.0)
+
+
+def _scene(seed: int = 0) -> tuple[RGBDFrame, np.ndarray, np.ndarray, np.ndarray]:
+    """A grey table with a 4 mm burgundy cloth (left) and a table-grey box (right)."""
+    rng = np.random.default_rng(seed)
+    heights = np.zeros((H, W))
+    rgb = np.empty((H, W, 3), np.uint8)
+    shade = rng.normal(0.0, 6.0, (H, W, 1))  # lighting varies across the table
+    rgb[:] = np.clip(np.asarray(GREY) + shade, 0, 255).astype(np.uint8)
+    cloth = np.zeros((H, W), bool)
+    cloth[30:90, 20:70] = True
+    box = np.zeros((H, W), bool)
+    box[40:80, 100:140] = True
+    heights[cloth] = 0.004
+    rgb[cloth] = np.clip(np.asarray(BURGUNDY) + shade[cloth], 0, 255).astype(np.uint8)
+    heights[box] = 0.05
+    table = ~cloth & ~box
+    return _top_down(heights, rgb, seed=seed), table, cloth, box
+
+
+def test_flat_cloth_is_not_the_table_but_the_table_around_it_is() -> None:
+    frame, table, cloth, box = _scene()
+    model = TableModel.fit([frame], table_height=0.0)
+    assert model.colour is not None
+    verdict = model.frame_masks(frame)
+    is_table, not_actionable = verdict.table, verdict.not_actionable
+    assert is_table[table].mean() > 0.98
+    assert is_table[cloth].mean() < 0.01, "a 4 mm cloth of another colour was taken for table"
+    assert not is_table[box].any(), "a table-coloured box 5 cm tall is not the table"
+    assert verdict.off_table[cloth].all() and verdict.off_table[box].all()
+    assert not (verdict.off_table & is_table).any()
+    # the cloth stays open to a mode; only what noise cannot tell from the plane is closed
+    assert not_actionable[cloth].mean() < 0.05
+    assert not_actionable[table].mean() > 0.98
+    assert MIN_FLOOR_M <= model.floor_m < 0.004
+
+
+def test_the_floor_follows_the_measured_depth_noise() -> None:
+    frame, *_ = _scene()
+    quiet = TableModel.fit([frame], 0.0)
+    noisy_frame = _top_down(np.zeros((H, W)), frame.rgb, noise_m=0.002, seed=1)
+    noisy = TableModel.fit([noisy_frame], 0.0)
+    assert noisy.floor_m > quiet.floor_m
+    assert noisy.floor_m == pytest.approx(0.006, rel=0.25)
+
+
+def test_strided_masks_match_the_full_resolution_ones() -> None:
+    frame, *_ = _scene()
+    model = TableModel.fit([frame], 0.0)
+    full = model.frame_masks(frame).table
+    small = model.frame_masks(frame, stride=4).table
+    assert small.shape == full[::4, ::4].shape
+    assert (small == full[::4, ::4]).mean() > 0.97
+
+
+def test_without_a_view_of_the_table_the_model_is_geometric() -> None:
+    heights = np.full((H, W), 0.05)
+    rgb = np.full((H, W, 3), 90, np.uint8)
+    frame = _top_down(heights, rgb)
+    model = TableModel.fit([frame], 0.0)
+    assert model.colour is None
+    low = _top_down(np.where(np.arange(W) < 80, 0.0, 0.05)[None].repeat(H, 0), rgb)
+    is_table = model.frame_masks(low).table
+    assert is_table[:, :78].all() and not is_table[:, 82:].any()
+
+
+def test_laundry_cloth_in_the_simulator_is_told_from_the_table() -> None:
+    """On the laundry pile seen from one of its fixed cameras, against the ground truth."""
+    from probefield.plugin_host import shared_registry
+    from probefield.scenes.loading import load_scene
+    from probefield.sim.factory import make_sim_robot
+
+    loaded = load_scene("laundry-pile")
+    robot = make_sim_robot(loaded, seed=0, registry=shared_registry())
+    try:
+        frame = robot.capture(robot.world.view_cameras[0])
+        truth = robot.ground_truth(frame)["material"]
+    finally:
+        robot.close()
+    model = TableModel.fit([frame], loaded.scene.table.height)
+    verdict = model.frame_masks(frame)
+    is_table, not_actionable = verdict.table, verdict.not_actionable
+    valid = frame.depth > 0
+    table = valid & (truth == 0)
+    cloth = valid & (truth >= 6)
+    assert cloth.sum() > 1000
+    assert is_table[table].mean() > 0.97
+    assert is_table[cloth].mean() < 0.02
+    assert not_actionable[cloth].mean() < 0.1
