@@ -100,3 +100,17 @@ def test_rerun_logs_the_live_run_when_asked(tmp_path):
     recording = tmp_path / "run" / "rerun.rrd"
     assert metrics["status"] == "finished"
     assert recording.is_file() and recording.stat().st_size > 10_000
+
+
+def test_a_step_budget_trains_the_same_number_of_steps_whatever_the_load(tmp_path):
+    """`training.steps_per_second`: budgets become step counts (the bench's setting)."""
+    from small_runs import SMALL, small_run
+
+    rate = 10.0
+    metrics, _ = small_run(tmp_path / "run", interactions=2,
+                           **{"training.steps_per_second": rate,
+                              "training.background": False})
+    assert metrics["status"] == "finished" and metrics["interactions"] == 2
+    expected = rate * (SMALL["scan.geometry_s"] + 2 * SMALL["training.per_interaction_s"])
+    checkpoint = RunRecord.open(tmp_path / "run").load_checkpoint()
+    assert checkpoint["iteration"] == expected

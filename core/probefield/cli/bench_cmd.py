@@ -12,6 +12,9 @@ from pathlib import Path
 from probefield.cli.errors import CliError
 
 DEFAULT_SCENES = "material-objects,laundry-pile,rigidity-mix"
+#: Training steps per budget second in a bench: what the default preset trains per second
+#: on an otherwise idle 2-core CPU (about 3000 steps in a 30-interaction run of 145 s).
+BENCH_STEPS_PER_SECOND = 30.0
 
 
 def add_parser(commands: argparse._SubParsersAction) -> None:
@@ -30,6 +33,12 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--workers", type=int, default=1, help="cells run in parallel")
     p.add_argument("--geometry-s", type=float, dest="geometry_s", metavar="S")
     p.add_argument("--train-s", type=float, dest="train_s", metavar="S")
+    p.add_argument("--steps-per-second", type=float, default=BENCH_STEPS_PER_SECOND,
+                   dest="steps_per_second", metavar="R",
+                   help="training budgets in optimiser steps per budget second, so "
+                   "--workers and other load do not change the results (default "
+                   f"{BENCH_STEPS_PER_SECOND:g}: the default preset's rate alone on a 2-core "
+                   "CPU); 0: wall-clock seconds")
     p.add_argument("--force", action=argparse.BooleanOptionalAction, default=True,
                    help="also run the force validation (cylinders, heavy box)")
     p.add_argument("--demo", action=argparse.BooleanOptionalAction, default=False,
@@ -59,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
                        f"{', '.join(known_strategies(registry))}")
     if args.seeds < 1 or args.interactions < 1 or args.workers < 1:
         raise CliError("--seeds, --interactions and --workers must be at least 1")
+    if args.steps_per_second < 0:
+        raise CliError("--steps-per-second must be positive, or 0 for wall-clock seconds")
     out = Path(args.out or f"bench/{time.strftime('%Y%m%d-%H%M%S')}")
     out.mkdir(parents=True, exist_ok=True)
     extra = []
@@ -66,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
         extra += ["--geometry-s", str(args.geometry_s)]
     if args.train_s is not None:
         extra += ["--train-s", str(args.train_s)]
+    if args.steps_per_second > 0:
+        extra += ["--steps-per-second", str(args.steps_per_second)]
     try:
         grid = cells(scenes, strategies, list(range(args.seeds)), registry)
         baseline = [s for s in args.baseline_on.split(",") if s and "segment" not in strategies]
@@ -100,7 +113,9 @@ def run(args: argparse.Namespace) -> int:
             import shutil
 
             shutil.rmtree(box_record)
-        force["heavy_box"] = force_checks.heavy_box(box_record)
+        rate = {"training.steps_per_second": args.steps_per_second} if (
+            args.steps_per_second > 0) else {}
+        force["heavy_box"] = force_checks.heavy_box(box_record, **rate)
     demo_wall = _time_demo(out) if args.demo else None
     rows = summary.table_rows(results)
     checks = summary.targets(rows, force, demo_wall)

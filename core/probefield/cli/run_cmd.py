@@ -49,6 +49,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="training seconds on the scan before the first interaction")
     p.add_argument("--train-s", type=float, dest="train_s", metavar="S",
                    help="training seconds after each interaction")
+    p.add_argument("--steps-per-second", type=float, dest="steps_per_second", metavar="R",
+                   help="train R optimiser steps per budget second instead of wall time "
+                   "(load-independent; training.steps_per_second)")
     p.add_argument("--out", metavar="DIR", help="record folder (default runs/<time>-...)")
     p.add_argument("--resume", metavar="DIR", help="continue the record in DIR")
     p.add_argument("--rerun", action="store_true",
@@ -64,6 +67,7 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
             "device": args.device, "threads": args.threads,
             "scan.geometry_s": args.geometry_s,
             "training.per_interaction_s": args.train_s,
+            "training.steps_per_second": args.steps_per_second,
             "rerun": True if args.rerun else None}
 
 

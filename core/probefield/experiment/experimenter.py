@@ -219,9 +219,10 @@ class Experimenter:
                 mode.queries = {v.keyframe: self._new_query(v) for v in self._query_views()}
             self._label_table()
         seconds = min(refit_s, c.scan.geometry_s) if refit_s is not None else c.scan.geometry_s
-        self.on_phase(f"fitting geometry ({seconds:.0f} s)")
-        with self._timed("train"):
-            self.trainer.train(seconds=seconds) if seconds > 0 else None
+        rate = c.training.steps_per_second
+        self.on_phase(f"fitting geometry ({seconds:.0f} s)" if rate is None
+                      else f"fitting geometry ({round(seconds * rate)} steps)")
+        self._train(seconds)
         with self._timed("mesh"):
             self._update_mesh()
         self.disturbance.calibrate(self._disagreement(self.views[0].frame))
@@ -464,9 +465,14 @@ class Experimenter:
         return entry
 
     def _train(self, seconds: float) -> float:
+        """Train for a budget given in seconds: wall time, or with
+        `training.steps_per_second` that many steps per second (load-independent)."""
         start = time.perf_counter()
-        if seconds > 0:
+        rate = self.config.training.steps_per_second
+        if seconds > 0 and rate is None:
             self.trainer.train(seconds=seconds)
+        elif seconds > 0 and round(seconds * rate) > 0:
+            self.trainer.train(iterations=round(seconds * rate))
         elapsed = time.perf_counter() - start
         self.phase_s["train"] += elapsed
         return elapsed

@@ -42,6 +42,13 @@ class TrainingConfig(_Model):
                                      "besides the training that runs while the robot moves.")
     background: bool = Field(True, description="Keep training in a thread while the robot "
                              "moves (the paper's online mapping).")
+    steps_per_second: float | None = Field(None, gt=0.0, description="Turn every training "
+                                           "budget given in seconds (scan.geometry_s, "
+                                           "per_interaction_s, re-fits) into this many "
+                                           "optimiser steps per second, so a run trains the "
+                                           "same whatever else loads the machine (the bench "
+                                           "sets it); None: wall-clock seconds. Training "
+                                           "while the robot moves stays time-bound.")
     table_confidence: float = Field(0.3, gt=0.0, le=1.0, description="Weight of the automatic "
                                     "table label, below one so it cannot outvote measurements.")
     keep_labels_after_change: bool = Field(True, description="After a scene-changing "
