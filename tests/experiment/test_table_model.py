@@ -59,6 +59,17 @@ def test_flat_cloth_is_not_the_table_but_the_table_around_it_is() -> None:
     assert MIN_FLOOR_M <= model.floor_m < 0.004
 
 
+def test_lone_off_colour_pixels_on_the_table_are_still_the_table() -> None:
+    """Camera noise flips single pixels' colour; only a flat *thing* is off the table."""
+    frame, table, cloth, _ = _scene()
+    rng = np.random.default_rng(3)
+    speckles = table & (rng.random(table.shape) < 0.01)
+    frame.rgb[speckles] = BURGUNDY
+    verdict = TableModel.fit([frame], 0.0).frame_masks(frame)
+    assert verdict.table[speckles].mean() > 0.95
+    assert not verdict.table[cloth].any()
+
+
 def test_the_floor_follows_the_measured_depth_noise() -> None:
     frame, *_ = _scene()
     quiet = TableModel.fit([frame], 0.0)

@@ -22,8 +22,9 @@ colour:
 from __future__ import annotations
 
 import logging
+import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -46,6 +47,11 @@ MAX_COLOUR_DISTANCE = 4.5
 MIN_FIT_PIXELS = 200
 #: Pixel stride when gathering fit pixels from full-resolution scan frames.
 FIT_STRIDE = 4
+#: Side (native px) of the opening that clears isolated off-colour table pixels (camera
+#: noise) from the off-table mask; anything flat that matters is far wider.
+SPECKLE_PX = 5
+#: Frames whose full-resolution masks are kept (the loop asks for the same views again).
+CACHE_FRAMES = 32
 
 
 def heights(depth: NDArray, pose: NDArray, intrinsics: tuple[float, float, float, float],
@@ -78,6 +84,8 @@ class TableModel:
     floor_m: float = MIN_FLOOR_M
     colour: tuple[float, float, float] | None = None
     scale: tuple[float, float, float] | None = None
+    _cache: dict[int, tuple[weakref.ref, TableMasks]] = field(
+        default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def fit(cls, frames: Sequence[RGBDFrame], table_height: float,
@@ -120,12 +128,26 @@ class TableModel:
         if self.colour is not None and self.scale is not None:
             distance = np.linalg.norm((_lab(rgb) - np.asarray(self.colour))
                                       / np.asarray(self.scale), axis=-1)
-            table = low & (distance <= MAX_COLOUR_DISTANCE)
+            # opened over everything measured, so the thin low rim of a tall object's side
+            # stays joined to the rest of it and only lone pixels are cleared
+            off_colour = (known & (distance > MAX_COLOUR_DISTANCE)).astype(np.uint8)
+            kernel = np.ones((SPECKLE_PX, SPECKLE_PX), np.uint8)
+            off_colour = cv2.morphologyEx(off_colour, cv2.MORPH_OPEN, kernel).astype(bool)
+            table = low & ~off_colour
         floor = known & (np.nan_to_num(h, nan=np.inf) <= self.floor_m)
         return TableMasks(table, known & ~table, table | floor)
 
     def frame_masks(self, frame: RGBDFrame, stride: int = 1) -> TableMasks:
-        """`masks` of a frame, at full resolution or every `stride`-th pixel."""
-        k, s = frame.intrinsics, stride
-        return self.masks(frame.depth[::s, ::s], frame.rgb[::s, ::s], frame.pose,
-                          (k.fx / s, k.fy / s, k.cx / s, k.cy / s))
+        """`masks` of a frame at full resolution, sampled every `stride`-th pixel as the
+        loop's selection images are; kept for the frames asked about most recently."""
+        hit = self._cache.get(id(frame))
+        if hit is None or hit[0]() is not frame:
+            k = frame.intrinsics
+            full = self.masks(frame.depth, frame.rgb, frame.pose, (k.fx, k.fy, k.cx, k.cy))
+            hit = (weakref.ref(frame), full)
+            self._cache[id(frame)] = hit
+            while len(self._cache) > CACHE_FRAMES:
+                self._cache.pop(next(iter(self._cache)))
+        full, s = hit[1], stride
+        return TableMasks(full.table[::s, ::s], full.off_table[::s, ::s],
+                          full.not_actionable[::s, ::s])
