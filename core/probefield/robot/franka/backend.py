@@ -44,6 +44,12 @@ PATH_CHECK_SAMPLES = 12
 #: After a guarded move the setpoint is held at the measured pose this long, so the contact
 #: unloads through the impedance before the torque loop ramps down.
 RELEASE_S = 0.05
+#: A capture waits until every joint is slower than this (rad/s): the arm still rings a
+#: little after a motion ends (and a position-controlled simulator lags behind it), and a
+#: frame taken meanwhile is posed by joints that are not where the picture was taken.
+SETTLED_RAD_S = 0.01
+#: Longest wait for that before capturing anyway (the capture then warns).
+SETTLE_TIMEOUT_S = 2.0
 #: The in-loop reaction fires this much above the requested force: our Python loop stops the
 #: move at `max_force`; the reaction is the backstop for when it cannot.
 REACTION_MARGIN = 1.3
@@ -184,6 +190,7 @@ class FrankaBackend:
     def capture(self) -> RGBDFrame:
         if self.camera is None:
             raise SensorFault("no camera configured in real.yaml (camera:)", reason="no_sensor")
+        self._settle()
         q_before = self.joint_positions()
         image = self.camera.capture()
         q_after = self.joint_positions()
@@ -192,6 +199,14 @@ class FrankaBackend:
                         float(np.max(np.abs(q_after - q_before))))
         pose = self.camera_pose(0.5 * (q_before + q_after))
         return RGBDFrame(image.rgb, image.depth, pose, image.intrinsics, image.time)
+
+    def _settle(self) -> None:
+        """Wait (at most SETTLE_TIMEOUT_S) until the arm has stopped moving."""
+        deadline = time.monotonic() + SETTLE_TIMEOUT_S
+        while time.monotonic() < deadline:
+            if np.max(np.abs(np.asarray(self._state().dq, dtype=float))) < SETTLED_RAD_S:
+                return
+            time.sleep(0.01)
 
     def read_wrench(self) -> NDArray[np.float64]:
         """External wrench on the tool (world frame; torque about the robot's K frame)."""
