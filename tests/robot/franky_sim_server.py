@@ -42,7 +42,7 @@ from franky_sim.mujoco_simulator import FrankaMujocoRobot, MujocoSimulator
 from probefield.scenes.schema import CameraSpec
 from probefield.sim.camera import depth_noise
 from probefield.sim.contact_wrench import robot_contact_wrench
-from probefield.sim.scene_builder import TIP_FRICTION, TIP_SOLREF, TOOL_PRIORITY
+from probefield.sim.scene_builder import TIP_FRICTION, TOOL_PRIORITY
 
 log = logging.getLogger(__name__)
 
@@ -57,6 +57,11 @@ CELL_BLOCK_HALF = (0.05, 0.05, 0.03)
 #: The rendered wrist camera: a quarter-VGA RealSense (fx = fy, principal point centred).
 CAMERA_SPEC = CameraSpec(width=320, height=240, fx=307.5, fy=307.5)
 CAMERA_NAME = "wrist_camera"
+#: The probe tip's contact (MuJoCo direct solref: -stiffness N/m, -damping N s/m): a rubber
+#: cap, damped critically for the ~2 kg the arm puts behind it. probefield's simulator uses
+#: -20000/-150 on its position-controlled arm; under franky-sim's torque loop that bounces
+#: off a rigid block at first contact and the poke reads a falling force.
+TIP_SOLREF = (-5000.0, -200.0)
 
 
 class ContactWrenchRobot(FrankaMujocoRobot):
@@ -107,7 +112,7 @@ def build_cell() -> tuple[MujocoSimulator, FrankaMujocoRobot]:
     URDF's `poke_tip`, and the camera sits at the URDF's `wrist_camera` (hand x = 5 cm,
     z = 3 cm, axes as the hand's, OpenCV: z along the tool). The fingers keep their bodies
     and joints (franky-sim drives them) but lose their geoms. The tool's contact parameters
-    are the simulator's (`scene_builder`), so a poke here reads as one there does.
+    are a damped rubber tip (TIP_SOLREF).
     """
     sim, robot = build(None)
     # franky-sim's 4096 px shadows and 8x multisampling cost ~1 s a frame on 2 cores
@@ -119,8 +124,8 @@ def build_cell() -> tuple[MujocoSimulator, FrankaMujocoRobot]:
     for body in hand.iter("body"):
         for geom in list(body.findall("geom")):
             body.remove(geom)
-    # the contact as probefield's simulator makes it: a stiff spring-damper on the tool side
-    # (MuJoCo's default rigid contact meets the tip with a one-step ~200 N spike)
+    # a spring-damper contact on the tool side (MuJoCo's default rigid contact meets the
+    # tip with a one-step ~200 N spike)
     tool = {"contype": "1", "conaffinity": "1", "rgba": "0.8 0.8 0.8 1",
             "priority": str(TOOL_PRIORITY), "solref": " ".join(map(str, TIP_SOLREF)),
             "friction": f"{TIP_FRICTION} 0.005 0.0001"}
