@@ -9,9 +9,9 @@ connect, then serves until killed.
 `--cell` builds the cell the real-run test drives instead: the ground plane is the table
 (z = 0), a fixed block stands on it at the scan centre, the Franka hand's geometry is
 replaced by probefield's probe tool (the URDF's hand disc, probe rod and tip ball, so the
-contact is where the planner thinks the tip is), and a wrist camera at the URDF's
-`wrist_camera` frame is rendered on request over a local socket (`franky_sim_camera.py`);
-the script then prints `CAMERA <port> <authkey>` before `READY`.
+contact is where the planner thinks the tip is; the ball on a 5 kN/m sprung cap), and a
+wrist camera at the URDF's `wrist_camera` frame is rendered on request over a local socket
+(`franky_sim_camera.py`); the script then prints `CAMERA <port> <authkey>` before `READY`.
 
 Sign: libfranka reports the wrench the robot exerts on its environment (pulling the flange
 down reads a negative force along the pull, frankarobotics/libfranka#26), so the fill is the
@@ -57,11 +57,23 @@ CELL_BLOCK_HALF = (0.05, 0.05, 0.03)
 #: The rendered wrist camera: a quarter-VGA RealSense (fx = fy, principal point centred).
 CAMERA_SPEC = CameraSpec(width=320, height=240, fx=307.5, fy=307.5)
 CAMERA_NAME = "wrist_camera"
-#: The probe tip's contact (MuJoCo direct solref: -stiffness N/m, -damping N s/m): a rubber
-#: cap, damped critically for the ~2 kg the arm puts behind it. probefield's simulator uses
-#: -20000/-150 on its position-controlled arm; under franky-sim's torque loop that bounces
-#: off a rigid block at first contact and the poke reads a falling force.
-TIP_SOLREF = (-5000.0, -200.0)
+#: The probe tip: a rubber cap on the rod, modelled as the tip ball on a sprung slide joint
+#: along the tool (N/m; critically damped for its mass). A rigid tool on a rigid block moves
+#: the measured tool position by tens of micrometres between first touch and 25 N, less than
+#: the arm's own drift, so the fitted force-vs-travel slope had a random sign (the second
+#: poke's "force falls with displacement", at the block's centre too). A rubber-capped probe
+#: gives way a few millimetres, which the press measures; the arm's joints cannot see it.
+#: (MuJoCo's direct solref (-k, -b) is an acceleration per metre, scaled by the effective mass
+#: at the contact, so it cannot give a stiffness in N/m; the old (-5000, -200) gave ~500 kN/m
+#: behind the arm's ~8 kg.)
+CAP_STIFFNESS = 5000.0
+CAP_MASS = 0.1
+CAP_DAMPING = 2.0 * float(np.sqrt(CAP_STIFFNESS * CAP_MASS))
+#: How far the cap can be pressed in (m): 60 N at the spring, above any test's force limit.
+CAP_TRAVEL = 0.012
+#: The ball's contact with the block: stiff against the cap's spring (MuJoCo's time constant
+#: solref; 5 ms is the shortest its 1 ms step integrates), so the press measures the spring.
+CAP_SOLREF = (0.005, 1.0)
 
 
 class ContactWrenchRobot(FrankaMujocoRobot):
@@ -111,8 +123,8 @@ def build_cell() -> tuple[MujocoSimulator, FrankaMujocoRobot]:
     frame (flange + the same -45 deg yaw): the probe rod and tip ball end at z = 0.15, the
     URDF's `poke_tip`, and the camera sits at the URDF's `wrist_camera` (hand x = 5 cm,
     z = 3 cm, axes as the hand's, OpenCV: z along the tool). The fingers keep their bodies
-    and joints (franky-sim drives them) but lose their geoms. The tool's contact parameters
-    are a damped rubber tip (TIP_SOLREF).
+    and joints (franky-sim drives them) but lose their geoms. The tip ball sits on a sprung
+    slide joint, a rubber cap (CAP_STIFFNESS), at the URDF's `poke_tip` when unloaded.
     """
     sim, robot = build(None)
     # franky-sim's 4096 px shadows and 8x multisampling cost ~1 s a frame on 2 cores
@@ -124,17 +136,21 @@ def build_cell() -> tuple[MujocoSimulator, FrankaMujocoRobot]:
     for body in hand.iter("body"):
         for geom in list(body.findall("geom")):
             body.remove(geom)
-    # a spring-damper contact on the tool side (MuJoCo's default rigid contact meets the
-    # tip with a one-step ~200 N spike)
     tool = {"contype": "1", "conaffinity": "1", "rgba": "0.8 0.8 0.8 1",
-            "priority": str(TOOL_PRIORITY), "solref": " ".join(map(str, TIP_SOLREF)),
-            "friction": f"{TIP_FRICTION} 0.005 0.0001"}
+            "priority": str(TOOL_PRIORITY), "friction": f"{TIP_FRICTION} 0.005 0.0001"}
     ET.SubElement(hand, "geom", name="tool_disc", type="cylinder", size="0.0315 0.015",
                   pos="0 0 0.015", mass="0", **tool)
+    # the rod ends inside the ball even with the cap pressed fully in
     ET.SubElement(hand, "geom", name="probe_rod", type="capsule", size="0.004",
-                  fromto="0 0 0.03 0 0 0.15", mass="0", **tool)
-    ET.SubElement(hand, "geom", name="probe_tip", type="sphere", size="0.008",
-                  pos="0 0 0.15", mass="0", **tool)
+                  fromto=f"0 0 0.03 0 0 {0.15 - CAP_TRAVEL - 0.008:.4f}", mass="0", **tool)
+    # a child of the hand: MuJoCo skips parent-child contacts, so the ball never meets the rod
+    cap = ET.SubElement(hand, "body", name="robot0_probe_cap", pos="0 0 0")
+    ET.SubElement(cap, "joint", name="probe_cap", type="slide", axis="0 0 1",
+                  range=f"{-CAP_TRAVEL} 0", limited="true", stiffness=str(CAP_STIFFNESS),
+                  springref="0", damping=f"{CAP_DAMPING:.3f}")
+    ET.SubElement(cap, "geom", name="probe_tip", type="sphere", size="0.008",
+                  pos="0 0 0.15", mass=str(CAP_MASS), solref=" ".join(map(str, CAP_SOLREF)),
+                  **tool)
     ET.SubElement(hand, "geom", name="camera_box", type="box", size="0.045 0.0125 0.0125",
                   pos="0.0825 0 0.0175", mass="0", contype="0", conaffinity="0",
                   rgba="0.2 0.2 0.2 1")
