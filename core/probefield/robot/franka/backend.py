@@ -53,6 +53,9 @@ SETTLE_TIMEOUT_S = 2.0
 #: The in-loop reaction fires this much above the requested force: our Python loop stops the
 #: move at `max_force`; the reaction is the backstop for when it cannot.
 REACTION_MARGIN = 1.3
+#: A guarded move whose robot clock (it paces the setpoint) runs this many times slower than
+#: the host's ends as RobotUnavailable: the robot stopped stepping with the connection up.
+STALLED_CLOCK_FACTOR = 4.0
 
 
 def import_franky() -> ModuleType:
@@ -331,6 +334,15 @@ class FrankaBackend:
         trace's force-vs-travel slope means the same thing on both), record each sample and
         decide when to stop. The setpoint is the EE frame's; under pure translation the tool
         moves by the same vector, so `commanded` is the tool start plus the setpoint travel.
+
+        The move starts from rest (`_settle`): a joint motion can return while the arm is
+        still closing on its goal (franky-sim's PD lags it by ~1 cm), and a press started
+        then begins above and beside its pre-contact pose with the arm still moving.
+        The setpoint advances with the robot's clock (`state.time`), which is the clock its
+        controller tracks the setpoint in: on the arm it runs with the host's, but a
+        simulator below real time (a busy CPU: franky-sim ran at 0.87x beside the bench)
+        would otherwise be led faster than `speed` and the trace's times would not be the
+        samples' own.
         """
         franky, cfg = self._franky, self.config
         self._check_tool(move.tool)
@@ -340,6 +352,7 @@ class FrankaBackend:
         if max_force < move.max_force or speed < move.speed:
             log.info("guarded move capped to %.1f N, %.3f m/s by real.yaml limits",
                      max_force, speed)
+        self._settle()
         q0 = self.joint_positions()
         tool0 = self._frame(q0, move.tool)[:3, 3]
         end = tool0 + move.direction * move.distance
@@ -370,16 +383,19 @@ class FrankaBackend:
         stop = "travel_limit"
         try:
             self.robot.move(motion, asynchronous=True)
-            start = time.monotonic()
+            state = self._state()
+            start = state.time.to_sec()
+            # a robot clock that stops while the connection stays up must not hang the loop
+            deadline = time.monotonic() + STALLED_CLOCK_FACTOR * duration + 5.0
             while True:
-                t = time.monotonic() - start
+                tick = time.monotonic()
+                t = state.time.to_sec() - start
                 travel = min(t * speed, move.distance)
                 target = ee0.copy()
                 target[:3, 3] += move.direction * travel
                 moving = travel < move.distance
                 twist = franky.Twist(move.direction * (speed if moving else 0.0), np.zeros(3))
                 motion.set_reference(franky.CartesianReference(franky.Affine(target), twist))
-                state = self._state()
                 q = np.asarray(state.q, dtype=float)
                 t_s.append(t)
                 positions.append(self._frame(q, move.tool)[:3, 3].copy())
@@ -394,10 +410,17 @@ class FrankaBackend:
                     break
                 if t >= duration:
                     break
+                if tick > deadline:
+                    self.robot.stop()
+                    raise RobotUnavailable(
+                        f"guarded move: the robot's clock advanced {t:.1f} s in "
+                        f"{STALLED_CLOCK_FACTOR * duration + 5.0:.0f} s; the robot at "
+                        f"{cfg.robot_host} is not running its control loop")
                 # Raises what the control thread hit; its boolean does not track an
                 # asynchronous torque motion (franky 2.0 reads False while it runs).
                 self.robot.poll_motion()
-                time.sleep(max(0.0, period - (time.monotonic() - start - t)))
+                time.sleep(max(0.0, period - (time.monotonic() - tick)))
+                state = self._state()
             self._release(motion)
         except self._errors() as error:
             raise self._recover(error, "guarded move") from error
