@@ -150,9 +150,7 @@ def test_real_run_scans_and_pokes_twice_through_franky(tmp_path, capsys) -> None
         })
         run = _write(tmp_path / "run.yaml", {
             "robot": "franka", "franka": cell.name, "modes": ["poke"], "interactions": 2,
-            # franky-sim's torque loop meets the block with a 10-17 N transient at 10 mm/s
-            # (measured): press slower and stop above it, so the contact phase has a slope
-            "mode_settings": {"poke": {"press_speed": 0.005, "max_force": 25.0}},
+            # the poke's own defaults (10 mm/s, stop at 15 N), as a first run on the arm
             "scan": {"views": 4, "geometry_s": 10.0},
             "training": {"per_interaction_s": 1.0, "background": False}, "threads": 1,
             "images": False,
