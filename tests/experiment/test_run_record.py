@@ -106,7 +106,7 @@ def test_a_step_budget_trains_the_same_number_of_steps_whatever_the_load(tmp_pat
     """`training.steps_per_second`: budgets become step counts (the bench's setting)."""
     from small_runs import SMALL, small_run
 
-    rate = 10.0
+    rate = 10.0  # not the suite's own rate, which SMALL sets
     metrics, _ = small_run(tmp_path / "run", interactions=2,
                            **{"training.steps_per_second": rate,
                               "training.background": False})

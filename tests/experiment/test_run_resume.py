@@ -14,7 +14,8 @@ import pytest
 
 from probefield.experiment.record import RunRecord
 
-FAST = ["--scene", "tiny-test", "--geometry-s", "8", "--train-s", "0.5", "--quiet"]
+FAST = ["--scene", "tiny-test", "--geometry-s", "8", "--train-s", "0.5", "--steps-per-second", "30",
+        "--quiet"]
 
 
 def start(out: Path, interactions: int) -> subprocess.Popen:

@@ -82,7 +82,7 @@ def test_a_relative_cell_path_is_taken_from_the_run_config_and_recorded_absolute
 
 
 def test_the_first_motion_is_not_confirmed_without_a_terminal(monkeypatch, capsys) -> None:
-    from probefield.experiment.session import MotionPlan, PlannedTransfer
+    from probefield.experiment.scan_plan import MotionPlan, PlannedTransfer
 
     q = np.zeros(7)
     plan = MotionPlan("franka", q, [PlannedTransfer(0, q, np.array([0.5, 0.0, 0.5]), [q])],
@@ -209,7 +209,8 @@ def test_a_lost_robot_stops_the_run_with_its_record_resumable(tmp_path, monkeypa
     monkeypatch.setattr(SimRobot, "guarded_move", pulled_cable_after_the_first_interaction)
     run = _write(tmp_path / "run.yaml", {
         "scene": "tiny-test", "modes": ["poke"], "interactions": 3, "images": False,
-        "scan": {"views": 4, "geometry_s": 4.0}, "training": {"per_interaction_s": 0.3}})
+        "scan": {"views": 4, "geometry_s": 4.0},
+        "training": {"per_interaction_s": 0.3, "steps_per_second": 30.0}})
     code = main(["run", "--config", str(run), "--out", str(out), "--quiet"])
     err = capsys.readouterr().err
     assert code == 1
