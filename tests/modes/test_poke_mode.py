@@ -222,6 +222,41 @@ def test_contact_too_short_to_fit_raises_invalid_reading() -> None:
         RigidityConverter(PokeSettings()).convert(trace)
 
 
+def _stalled_press(settings: PokeSettings, seed: int = 0) -> Trace:
+    """Free travel, then a rigid contact: the force builds to the limit while the measured
+    position only jitters and drifts back by some 20 um (as on a stiff arm)."""
+    rng = np.random.default_rng(seed)
+    free = np.arange(1, 2001) * 2e-5
+    n = 400
+    held = free[-1] - np.linspace(0.0, 2e-5, n) + rng.normal(0.0, 3e-6, n)
+    x = np.concatenate([free, held])
+    f = np.concatenate([np.zeros(free.size), np.linspace(0.0, settings.max_force, n)])
+    trace = Trace(mode="poke")
+    trace.add("displacement", x, "m")
+    trace.add("force", f + rng.normal(0.0, 0.05, f.size), "N")
+    trace.add("time", np.arange(x.size) * 1e-3, "s")
+    trace.meta.update(standoff=STANDOFF, stop_reason="force_limit")
+    return trace
+
+
+def test_a_press_the_arm_cannot_resolve_is_rigid_by_its_lower_bound() -> None:
+    settings = PokeSettings()
+    label = RigidityConverter(settings).convert(_stalled_press(settings))
+    assert label_name(int(label.value)) == "rigid"
+    assert label.detail["lower_bound"] is True
+    assert label.detail["slope_n_per_m"] >= 0.9 * settings.max_force / 1e-4
+    assert label.confidence > 0.9
+    # fitting the jitter instead gives a slope of noise (here negative): no label at all
+    with pytest.raises(InvalidReading, match="force falls"):
+        RigidityConverter(PokeSettings(position_resolution=0.0)).convert(
+            _stalled_press(settings))
+
+
+def test_a_resolvable_press_is_fitted_not_bounded() -> None:
+    label = RigidityConverter(PokeSettings()).convert(press_trace(300.0))
+    assert label.detail["lower_bound"] is False and label_name(int(label.value)) == "soft"
+
+
 # -- feasibility on the synthetic box view -------------------------------------------
 
 

@@ -52,7 +52,8 @@ def fit_confidence(fit: StiffnessFit, log_margin: float) -> float:
     """
     support = fit.n_contact / (fit.n_contact + HALF_CONFIDENT_SAMPLES)
     margin = math.tanh(log_margin / math.log(2.0))
-    return float(np.clip(fit.r2 * support * margin, 0.0, 1.0))
+    quality = 1.0 if fit.lower_bound else fit.r2  # a bound has no line to fit
+    return float(np.clip(quality * support * margin, 0.0, 1.0))
 
 
 def press_channels(trace: Trace) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -87,6 +88,7 @@ class RigidityConverter:
             noise_sigmas=s.noise_sigmas,
             contact_samples=s.contact_samples,
             min_fit_samples=s.min_fit_samples,
+            position_resolution=s.position_resolution,
         )
         name, log_margin = classify(fit.slope_n_per_m, self.thresholds)
         confidence = fit_confidence(fit, log_margin)
@@ -105,6 +107,7 @@ class RigidityConverter:
                 "n_contact": fit.n_contact,
                 "onset_displacement_m": fit.onset_displacement_m,
                 "peak_force_n": fit.peak_force_n,
+                "lower_bound": fit.lower_bound,
                 "baseline_n": fit.contact.baseline,
                 "noise_n": fit.contact.noise,
                 "thresholds_n_per_m": [b for b, _ in self.thresholds if b > 0.0],

@@ -65,6 +65,13 @@ class PokeSettings(BaseModel):
     min_fit_samples: int = Field(
         4, ge=3, description="Contact samples needed to fit a slope at all."
     )
+    position_resolution: float = Field(
+        1e-4, ge=0.0,
+        description="Travel (m) during contact below which the tool's measured position "
+        "cannot resolve an indentation (a Franka's pose from its joint encoders: about "
+        "0.1 mm). A press that builds its force over less travel is reported as at least "
+        "peak force / this stiff instead of fitting a slope to noise; 0: always fit.",
+    )
 
     @model_validator(mode="after")
     def _contact_below_limit(self) -> PokeSettings:

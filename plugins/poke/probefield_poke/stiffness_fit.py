@@ -30,6 +30,9 @@ class StiffnessFit:
     onset_displacement_m: float
     peak_force_n: float
     contact: ContactOnset
+    #: The tool travelled less than the position resolution while the force built up, so
+    #: the slope is a lower bound (peak force / resolution), not a fit; `r2` is then 0.
+    lower_bound: bool = False
 
 
 def check_press_channels(displacement: Floats, force: Floats) -> None:
@@ -81,6 +84,7 @@ def stiffness_from_trace(
     contact_samples: int = 3,
     min_fit_samples: int = 4,
     clip_samples: int = 5,
+    position_resolution: float = 0.0,
 ) -> StiffnessFit:
     """Fit the slope (N/m) of `force` against `displacement` after contact onset.
 
@@ -88,6 +92,11 @@ def stiffness_from_trace(
     force opposing it (N); `free_travel` bounds the leading free motion the noise is
     estimated from. Raises NoContact when the force never rose, SaturatedReading when the
     sensor clipped, InvalidReading when the data cannot give a slope.
+
+    A rigid tool on a rigid surface of a stiff arm indents it by micrometres, below what the
+    arm's measured position resolves (`position_resolution`, m); a slope fitted there is of
+    encoder noise and drift, as likely negative as positive. Such a press is reported as
+    what it does show: at least peak force / resolution stiff (`lower_bound`).
     """
     check_press_channels(displacement, force)
     displacement = np.asarray(displacement, dtype=float)
@@ -112,6 +121,15 @@ def stiffness_from_trace(
         raise SaturatedReading(
             f"the force stayed at its maximum {float(f.max()) + contact.baseline:.3f} N while "
             "the tool moved: the sensor clipped"
+        )
+    travel = float(np.ptp(x))
+    if position_resolution > 0.0 and travel < position_resolution:
+        peak = float(f.max())
+        return StiffnessFit(
+            slope_n_per_m=peak / position_resolution, intercept_n=0.0, r2=0.0,
+            contact_index=contact.index, n_contact=int(x.size),
+            onset_displacement_m=float(x[0]), peak_force_n=peak, contact=contact,
+            lower_bound=True,
         )
     dx = x - x.mean()
     sxx = float(dx @ dx)
