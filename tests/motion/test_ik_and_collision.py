@@ -71,6 +71,17 @@ def test_ik_with_a_seed_stays_near_the_seed(kinematics: ArmKinematics) -> None:
     assert float((q[0] - ready).abs().max()) < 0.3
 
 
+def test_double_precision_kinematics_solve_ik_too() -> None:
+    """The Franka backend plans its own transfers (`move_to`) in float64."""
+    kinematics = ArmKinematics(dtype=torch.float64)
+    ready = torch.tensor(READY_Q, dtype=torch.float64)
+    target = kinematics.forward(ready + 0.05)
+    q, ok = kinematics.solve_ik(target, seeds=ready)
+    assert bool(ok.all()) and q.dtype == torch.float64
+    reached = kinematics.forward(q[0])
+    assert float((reached[..., :3, 3] - target[..., :3, 3]).norm()) < 2e-3
+
+
 def test_ik_reports_failure_for_an_unreachable_target(kinematics: ArmKinematics) -> None:
     _, ok = kinematics.solve_ik(tool_down_at(2.0, 0.0, 0.3))
     assert not bool(ok.any())

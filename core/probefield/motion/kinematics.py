@@ -185,7 +185,9 @@ class ArmKinematics:
         if tool not in self._solvers:
             if tool not in self.frame_index:
                 raise KeyError(f"unknown frame {tool!r}; tools are {self.tools}")
-            serial = pk.SerialChain(self.chain, tool).to(dtype=self.dtype, device=self.device)
+            # built in the chain's own dtype: a default (float32) SerialChain over a float64
+            # chain fails inside pytorch-kinematics
+            serial = pk.SerialChain(self.chain, tool, dtype=self.dtype, device=self.device)
             s = self.ik_settings
             self._serial[tool] = serial
             self._solvers[tool] = pk.PseudoInverseIK(
