@@ -14,7 +14,10 @@ def test_one_push_per_cylinder_reads_mu_m_g():
 
 @pytest.mark.slow
 def test_the_heavy_box_profile_after_three_pushes_follows_the_model(tmp_path):
-    result = force_checks.heavy_box(tmp_path / "record")
+    # trained as the bench trains it (steps, not seconds), so a busy machine cannot leave
+    # the field too young to plan the pushes around
+    result = force_checks.heavy_box(tmp_path / "record",
+                                    **{"training.steps_per_second": 30.0})
     assert len(result["pushes"]) == 3
     for push in result["pushes"]:
         assert push["measured_n"] == pytest.approx(push["model_n"], rel=0.15)

@@ -48,6 +48,26 @@ def _knock_over(backend, name: str) -> None:
     mujoco.mj_forward(model, data)
 
 
+
+def test_with_count_failed_off_the_run_goes_on_until_enough_succeed(tmp_path, monkeypatch):
+    from probefield_poke.primitive import PokePrimitive
+
+    calls = {"n": 0}
+    original = PokePrimitive.execute
+
+    def flaky(self, robot, target, sensor):
+        calls["n"] += 1
+        if calls["n"] == 1:
+            raise SensorTimeout("the wrench stream stopped")
+        return original(self, robot, target, sensor)
+
+    monkeypatch.setattr(PokePrimitive, "execute", flaky)
+    metrics, _ = small_run(tmp_path / "run", interactions=2, count_failed=False)
+    entries = RunRecord.open(tmp_path / "run").interactions()
+    assert metrics["status"] == "finished"
+    assert [e["success"] for e in entries] == [False, True, True]
+    assert metrics["successes"] == 2 and metrics["interactions"] == 3
+
 def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
     from probefield.experiment import session as session_module
 

@@ -70,6 +70,7 @@ def heavy_box(out: Path, seed: int = 0, pushes: int = 3, **overrides: Any) -> di
     from probefield.sim.factory import make_sim_robot
 
     config = load_run_config(scene="push-heavy-box", modes=["push"], interactions=pushes,
+                             count_failed=False,
                              seed=seed, **overrides)
     scene = load_scene(config.scene)
     registry = shared_registry()

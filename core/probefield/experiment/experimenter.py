@@ -15,6 +15,7 @@ keyframes then see them.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import time
 from collections import Counter
@@ -278,7 +279,11 @@ class Experimenter:
     def _loop(self, start_index: int) -> None:
         c = self.config
         consecutive = 0
-        for index in range(start_index, c.interactions):
+        for index in itertools.count(start_index):
+            done = len(self.entries) if c.count_failed else sum(
+                1 for e in self.entries if e["success"])
+            if done >= c.interactions:
+                return
             mode = self.modes[index % len(self.modes)]
             selecting = time.perf_counter()
             with self._timed("select"):

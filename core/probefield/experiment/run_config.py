@@ -106,6 +106,10 @@ class RunConfig(_Model):
     mode_settings: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="Per mode id: settings overriding its defaults.")
     interactions: int = Field(20, ge=0, le=1000)
+    count_failed: bool = Field(True, description="Failed interactions (no IK, collision, "
+                               "sensor fault) count towards `interactions`, as the paper's "
+                               "interaction counts do; False: go on until that many "
+                               "succeed (the stop after 8 failures in a row still holds).")
     strategy: str = Field("entropy", description="entropy, random, segment or a plugin's.")
     strategy_options: dict[str, Any] = Field(
         default_factory=lambda: {"suppression": "erode"},
