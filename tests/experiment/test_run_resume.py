@@ -80,6 +80,11 @@ def test_ctrl_c_leaves_a_complete_resumable_record(tmp_path):
     more = resume(out, "--interactions", "4")
     assert more.returncode == 0, more.stderr
     assert [e["index"] for e in RunRecord.open(out).interactions()] == [1, 2, 3, 4]
+    # time per phase covers both sessions, as wall_s does
+    after = json.loads((out / "metrics.json").read_text())
+    assert all(after["phase_s"][k] >= v for k, v in metrics["phase_s"].items())
+    assert after["phase_s"]["train"] > metrics["phase_s"]["train"]
+    assert after["wall_s"] > metrics["wall_s"]
 
 
 def test_resume_refuses_to_change_what_the_record_was_made_with(tmp_path):

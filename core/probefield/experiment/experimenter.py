@@ -195,6 +195,8 @@ class Experimenter:
             self._loaded_weights = True
         previous = self.record.metrics() or {}
         self.previous_wall_s = float(previous.get("wall_s") or 0.0)
+        # phase times add up over the sessions of a run, like wall_s
+        self.phase_s.update({k: float(v) for k, v in previous.get("phase_s", {}).items()})
         # the JSONL is the truth: each line carries the metrics after its interaction
         self.curve = [p for p in previous.get("curve", []) if p["interactions"] == 0]
         self.curve += [{"interactions": e["index"], **e.get("metrics", {})} for e in entries]
