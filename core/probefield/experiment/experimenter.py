@@ -124,7 +124,8 @@ class Experimenter:
         self._check_setup()
         self.modes = [activate(mode_id, config, registry, backend, scene)
                       for mode_id in config.modes]
-        self.kinematics = ArmKinematics()
+        # the arm's own description when the backend has one (a real cell's `urdf:`)
+        self.kinematics = ArmKinematics(getattr(backend, "urdf", None))
         t = scene.table
         self.world = CollisionWorld(self.kinematics, TableBox(tuple(t.size), tuple(t.center),
                                                               t.height, t.thickness))

@@ -63,7 +63,7 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
     from probefield.motion.planner import PlannerSettings, PlanningFailed, plan_joint_path
     from probefield.motion.scan_views import CAMERA, scan_views
 
-    kinematics = ArmKinematics()  # what the Experimenter plans with
+    kinematics = ArmKinematics(getattr(backend, "urdf", None))  # as the Experimenter does
     t = scene.table
     world = CollisionWorld(kinematics, TableBox(tuple(t.size), tuple(t.center), t.height,
                                                 t.thickness))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -141,6 +142,12 @@ class FrankaBackend:
         return robot
 
     # -- state --------------------------------------------------------------------------
+
+    @property
+    def urdf(self) -> Path | None:
+        """The cell's arm description (`real.yaml` `urdf:`; None: the packaged one), which
+        the loop's planner loads too, so planning and the backend's checks agree."""
+        return self.config.urdf
 
     @property
     def capabilities(self) -> frozenset[str]:
