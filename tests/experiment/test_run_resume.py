@@ -20,9 +20,12 @@ FAST = ["--scene", "tiny-test", "--geometry-s", "8", "--train-s", "0.5", "--step
 
 def start(out: Path, interactions: int) -> subprocess.Popen:
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    # a shell's background job starts with SIGINT ignored, and children inherit that; the
+    # run under test must get Ctrl-C as a terminal would deliver it
     return subprocess.Popen(
         [sys.executable, "-m", "probefield", "run", *FAST, "--interactions", str(interactions),
-         "--out", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         "--out", str(out)], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def wait_for_lines(out: Path, count: int, process: subprocess.Popen, timeout: float = 180) -> None:

@@ -35,6 +35,12 @@ from probefield.experiment.active_mode import (
     label_name,
 )
 from probefield.experiment.disturbance import DisturbanceDetector, depth_disagreement
+from probefield.experiment.label_placement import (
+    anchor,
+    label_table,
+    place_measurement,
+    replay_labels,
+)
 from probefield.experiment.mesh_box import mesh_box
 from probefield.experiment.metrics import interactions_to
 from probefield.experiment.record import RunRecord
@@ -247,16 +253,8 @@ class Experimenter:
         return query
 
     def _label_table(self) -> None:
-        """The table model knows the table top: label it as each head's background."""
-        for view in self.views:
-            mask = self.table.frame_masks(view.frame).table
-            if not mask.any():
-                continue
-            for mode in self.modes:
-                if mode.background is not None:
-                    self.trainer.add_mask_label(view.keyframe, mask, mode.head.name,
-                                                mode.background,
-                                                confidence=self.config.training.table_confidence)
+        label_table(self.trainer, self.views, self.table, self.modes,
+                    self.config.training.table_confidence)
 
     def _update_mesh(self) -> None:
         """The field's surface above the table, as the planner's obstacle."""
@@ -487,46 +485,9 @@ class Experimenter:
 
     def _add_labels(self, mode: ActiveMode, view: LoopView, selection: Selection,
                     value: float, confidence: float) -> list[int]:
-        """The measurement at its pixel, on the other views that see its point, and (for the
-        segment baseline) over its whole segment."""
-        head = mode.head.name
-        target = int(value) if mode.head.kind == "categorical" else value
-        u, v = view.native_pixel(*selection.pixel, self.config.selection.width)
-        labelled = []
-        try:
-            self.trainer.add_label(view.keyframe, u, v, head, target, confidence)
-            labelled.append(view.keyframe)
-        except ValueError as exc:
-            log.warning("label not placed on keyframe %d: %s", view.keyframe, exc)
-        if self.config.training.label_all_views:
-            labelled += self._anchor(selection.point, head, target, confidence,
-                                     skip={view.keyframe})
-        if isinstance(mode.strategy, SegmentStrategy) and mode.strategy.segments is not None:
-            segment = mode.strategy.segments[selection.pixel]
-            if segment >= 0:
-                step = view.step(self.config.selection.width)
-                mask = np.kron(mode.strategy.segments == segment, np.ones((step, step), bool))
-                h, w = view.frame.depth.shape
-                full = np.zeros((h, w), bool)
-                full[: mask.shape[0], : mask.shape[1]] = mask[:h, :w]
-                self.trainer.add_mask_label(view.keyframe, full, head, target, confidence)
-        return labelled
-
-    def _anchor(self, point: np.ndarray, head: str, target: float, confidence: float,
-                skip: set[int] = frozenset()) -> list[int]:  # type: ignore[assignment]
-        out = []
-        for other in self.views:
-            if other.keyframe in skip:
-                continue
-            pixel = visible_pixel(point, other.frame)
-            if pixel is None:
-                continue
-            try:
-                self.trainer.add_label(other.keyframe, *pixel, head, target, confidence)
-                out.append(other.keyframe)
-            except ValueError:
-                continue
-        return out
+        return place_measurement(self.trainer, self.views, mode, view, selection, value,
+                                 confidence, self.config.selection.width,
+                                 self.config.training.label_all_views)
 
     def _return_to_view(self) -> None:
         """Back to the interaction view; if the planner refuses, lift the tool and go back
@@ -571,11 +532,11 @@ class Experimenter:
                     m.queries = {fresh.keyframe: self._replayed_queries(fresh)}
                 self._label_table()
                 if self.config.training.keep_labels_after_change:
-                    self._replay_labels(self.entries)
+                    replay_labels(self.trainer, self.views, self.modes, self.entries)
                     if current is not None:
                         point, head, value, confidence = current
                         target = int(value) if head.kind == "categorical" else value
-                        self._anchor(point, head.name, target, confidence)
+                        anchor(self.trainer, self.views, point, head.name, target, confidence)
             self._mesh_stale = True  # rebuilt once the field has trained on the new frame
             return False
         if not self.config.disturbance.enabled:
@@ -605,21 +566,9 @@ class Experimenter:
         self._scan_and_fit(max(REFIT_S, self.config.scan.geometry_s / 3))
         self._replay(self.entries)
 
-    def _replay_labels(self, entries: list[dict[str, Any]]) -> None:
-        """Put recorded measurements back on the current keyframes, by their 3D points."""
-        by_mode = {m.id: m for m in self.modes}
-        for entry in entries:
-            mode = by_mode.get(entry["mode"])
-            if mode is None or not entry["success"] or entry["label"] is None:
-                continue
-            value = entry["label"]["value"]
-            target = int(value) if mode.head.kind == "categorical" else float(value)
-            self._anchor(np.asarray(entry["point"]), mode.head.name, target,
-                         float(entry["label"]["confidence"]))
-
     def _replay(self, entries: list[dict[str, Any]]) -> None:
         """Labels back by their 3D points, and the tried points masked, on the new views."""
-        self._replay_labels(entries)
+        replay_labels(self.trainer, self.views, self.modes, entries)
         for mode in self.modes:
             mode.queries = {v.keyframe: self._replayed_queries(v, entries, mode.id)
                             for v in self._query_views()}
