@@ -108,12 +108,16 @@ def build(block_top: float | None) -> tuple[MujocoSimulator, FrankaMujocoRobot]:
     robot = sim.add_robot()
     robot.__class__ = ContactWrenchRobot  # same state layout; only `state` is overridden
     if block_top is not None:
-        hx, hy, hz = BLOCK_HALF
-        body = ET.SubElement(sim.worldbody, "body", name="block",
-                             pos=f"{BLOCK_XY[0]} {BLOCK_XY[1]} {block_top - hz}")
-        ET.SubElement(body, "geom", name="block", type="box", size=f"{hx} {hy} {hz}",
-                      rgba="0.7 0.5 0.3 1")
+        _add_block(sim, BLOCK_XY, BLOCK_HALF, block_top, "0.7 0.5 0.3 1")
     return sim, robot
+
+
+def _add_block(sim: MujocoSimulator, xy: tuple[float, float],
+               half: tuple[float, float, float], top: float, rgba: str) -> None:
+    """A fixed box named `block` whose top face is at height `top`."""
+    hx, hy, hz = half
+    body = ET.SubElement(sim.worldbody, "body", name="block", pos=f"{xy[0]} {xy[1]} {top - hz}")
+    ET.SubElement(body, "geom", name="block", type="box", size=f"{hx} {hy} {hz}", rgba=rgba)
 
 
 def build_cell() -> tuple[MujocoSimulator, FrankaMujocoRobot]:
@@ -158,11 +162,7 @@ def build_cell() -> tuple[MujocoSimulator, FrankaMujocoRobot]:
     # MuJoCo cameras look along -z with y up: x as the hand's, y opposite (OpenCV's y down)
     ET.SubElement(hand, "camera", name=CAMERA_NAME, pos="0.05 0 0.03", xyaxes="1 0 0 0 -1 0",
                   fovy=f"{fovy:.6f}")
-    hx, hy, hz = CELL_BLOCK_HALF
-    body = ET.SubElement(sim.worldbody, "body", name="block",
-                         pos=f"{CELL_BLOCK_XY[0]} {CELL_BLOCK_XY[1]} {hz}")
-    ET.SubElement(body, "geom", name="block", type="box", size=f"{hx} {hy} {hz}",
-                  rgba="0.85 0.35 0.2 1")
+    _add_block(sim, CELL_BLOCK_XY, CELL_BLOCK_HALF, 2 * CELL_BLOCK_HALF[2], "0.85 0.35 0.2 1")
     return sim, robot
 
 
