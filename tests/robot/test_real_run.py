@@ -22,6 +22,7 @@ import yaml
 
 from probefield.cli import run_cmd
 from probefield.cli.main import main
+from probefield.experiment.session import RunSession
 
 HERE = Path(__file__).parent
 SERVER = HERE / "franky_sim_server.py"
@@ -62,6 +63,21 @@ def test_a_bad_cell_names_its_file_and_field_and_exits_2(tmp_path, capsys) -> No
     assert main(["run", "--config", str(run), "--out", str(tmp_path / "r2")]) == 2
     assert "franka.robot_ip: Extra inputs are not permitted" in capsys.readouterr().err
     assert not (tmp_path / "r1").exists() and not (tmp_path / "r2").exists()
+
+
+def test_the_cell_file_itself_may_be_given_as_the_config(tmp_path, capsys) -> None:
+    """`probefield run --robot franka --config real.yaml`, the issue's form."""
+    bad = _write(tmp_path / "real.yaml", {**CELL, "limits": {"max_contact_force": -1}})
+    code = main(["run", "--robot", "franka", "--config", str(bad),
+                 "--out", str(tmp_path / "r")])
+    assert code == 2  # read as the cell: its own file and field are named
+    assert f"{bad}: limits.max_contact_force: Input should be greater than 0" in (
+        capsys.readouterr().err)
+    good = _write(tmp_path / "good.yaml", CELL)
+    session = RunSession.prepare(config_file=good, overrides={"robot": "franka"},
+                                 out=tmp_path / "r2")
+    assert session.config.franka == str(good.resolve())
+    assert session.config.robot == "franka" and session.config.modes == ["poke"]
 
 
 def test_a_relative_cell_path_is_taken_from_the_run_config_and_recorded_absolute(

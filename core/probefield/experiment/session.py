@@ -18,6 +18,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from probefield.experiment.experimenter import (
     Experimenter,
     InteractionEvent,
@@ -110,6 +112,25 @@ def _no_traceback_for(kind: type[BaseException]) -> Iterator[None]:
         logger.removeFilter(strip)
 
 
+def _cell_given_as_config(config_file: str | Path | None, overrides: dict[str, Any],
+                          ) -> tuple[str | Path | None, dict[str, Any]]:
+    """`--robot franka --config real.yaml`: a file with a top-level `workspace` is the
+    cell's setup, not a run config, so it becomes the run's `franka:` cell (the defaults
+    stand for the run itself)."""
+    if (config_file is None or overrides.get("robot") != "franka"
+            or overrides.get("franka") is not None):
+        return config_file, overrides
+    try:
+        data = yaml.safe_load(Path(config_file).read_text())
+    except (OSError, yaml.YAMLError):
+        return config_file, overrides  # load_run_config says what is wrong with it
+    if isinstance(data, dict) and "workspace" in data:
+        log.info("%s is a robot cell (it has `workspace`): using it as the run's franka cell",
+                 config_file)
+        return None, {**overrides, "franka": str(Path(config_file).resolve())}
+    return config_file, overrides
+
+
 class RunSession:
     def __init__(self, config: RunConfig, record: RunRecord | None, resume: bool) -> None:
         """`record` is None only for a session that plans and never runs (`for_dry_run`)."""
@@ -133,6 +154,7 @@ class RunSession:
             config = load_run_config(record.config_path, **overrides)
             atomic_write(record.config_path, dump_run_config(config).encode())
             return cls(config, record, resume=True)
+        config_file, overrides = _cell_given_as_config(config_file, overrides)
         config = load_run_config(config_file, **overrides)
         if config.robot == "franka":
             load_cell(config)  # a bad real.yaml is refused before the record exists
@@ -211,6 +233,7 @@ class RunSession:
                     overrides: dict[str, Any] | None = None) -> RunSession:
         """A session that only plans: no record is created."""
         overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
+        config_file, overrides = _cell_given_as_config(config_file, overrides)
         return cls(load_run_config(config_file, **overrides), None, resume=False)
 
     def _inputs(self) -> tuple[LoadedScene, Any]:
