@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from probefield.experiment.run_config import load_run_config
+from probefield.experiment.scan import scan_goals
 from probefield.experiment.views import project
 from probefield.motion.collision_world import CollisionWorld, TableBox
 from probefield.motion.kinematics import ArmKinematics
-from probefield.motion.scan_views import scan_views
 from probefield.plugin_host import shared_registry
 from probefield.robot.rgbd import back_project
 from probefield.scenes.loading import load_scene
@@ -35,13 +35,11 @@ def first_view(record: Path):  # type: ignore[no-untyped-def]
     """(frame, truth, head) of the record's interaction view, re-captured in a fresh sim."""
     config = load_run_config(record / "config.yaml")
     loaded = load_scene(config.scene)
-    table = loaded.scene.table
     kinematics = ArmKinematics()
-    world = CollisionWorld(kinematics, TableBox(tuple(table.size), tuple(table.center),
-                                                table.height, table.thickness))
-    goals = scan_views(kinematics, world, np.array([*table.center, table.height]),
-                       n=config.scan.views, radius=config.scan.radius_m,
-                       height=config.scan.height_m, seed=config.seed)
+    world = CollisionWorld(kinematics, TableBox.of(loaded.scene.table))
+    s = config.scan
+    goals = scan_goals(kinematics, world, loaded.scene, s.views, s.radius_m, s.height_m,
+                       config.seed)
     robot = make_sim_robot(loaded, seed=config.seed, registry=shared_registry())
     try:
         robot.move_joints(goals[0])

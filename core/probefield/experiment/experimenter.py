@@ -132,9 +132,7 @@ class Experimenter:
                       for mode_id in config.modes]
         # the arm's own description when the backend has one (a real cell's `urdf:`)
         self.kinematics = ArmKinematics(getattr(backend, "urdf", None))
-        t = scene.table
-        self.world = CollisionWorld(self.kinematics, TableBox(tuple(t.size), tuple(t.center),
-                                                              t.height, t.thickness))
+        self.world = CollisionWorld(self.kinematics, TableBox.of(scene.table))
         robot = scene.robot
         self.robot = PlannedRobot(backend, self.kinematics, self.world,
                                   workspace=(robot.workspace_low, robot.workspace_high))

@@ -13,6 +13,8 @@ import numpy as np
 
 from probefield.experiment.views import LoopView
 from probefield.field.trainer import FieldTrainer
+from probefield.motion.collision_world import CollisionWorld
+from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.scan_views import scan_views
 from probefield.robot.rgbd import RGBDFrame, back_project
@@ -51,11 +53,19 @@ def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer) -> L
     return LoopView(np.asarray(q, float).copy(), frame, kf.index, truth)
 
 
+def scan_goals(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene, n_views: int,
+               radius_m: float, height_m: float, seed: int) -> list[np.ndarray]:
+    """The joint goals of the scan's ring around the table centre, in the order visited;
+    the dry run plans these same goals (`scan_plan`)."""
+    centre = np.array([*scene.table.center, scene.table.height])
+    return list(scan_views(kinematics, world, centre, n=n_views, radius=radius_m,
+                           height=height_m, seed=seed))
+
+
 def scan(robot: PlannedRobot, trainer: FieldTrainer, scene: Scene, n_views: int,
          radius_m: float, height_m: float, seed: int) -> list[LoopView]:
-    centre = np.array([*scene.table.center, scene.table.height])
-    joint_views = scan_views(robot.kinematics, robot.world, centre, n=n_views, radius=radius_m,
-                             height=height_m, seed=seed)
+    joint_views = scan_goals(robot.kinematics, robot.world, scene, n_views, radius_m,
+                             height_m, seed)
     views = []
     for q in joint_views:
         try:

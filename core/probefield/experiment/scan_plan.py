@@ -58,19 +58,16 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
     limits and workspace box) is asked too. Motions after the scan depend on the map and
     are planned, checked the same way, during the run.
     """
+    from probefield.experiment.scan import scan_goals
     from probefield.motion.collision_world import CollisionWorld, TableBox
     from probefield.motion.kinematics import ArmKinematics
     from probefield.motion.planner import PlannerSettings, PlanningFailed, plan_joint_path
-    from probefield.motion.scan_views import CAMERA, scan_views
+    from probefield.motion.scan_views import CAMERA
 
     kinematics = ArmKinematics(getattr(backend, "urdf", None))  # as the Experimenter does
-    t = scene.table
-    world = CollisionWorld(kinematics, TableBox(tuple(t.size), tuple(t.center), t.height,
-                                                t.thickness))
-    centre = np.array([*t.center, t.height])
+    world = CollisionWorld(kinematics, TableBox.of(scene.table))
     s = config.scan
-    goals = scan_views(kinematics, world, centre, n=s.views, radius=s.radius_m,
-                       height=s.height_m, seed=config.seed)
+    goals = scan_goals(kinematics, world, scene, s.views, s.radius_m, s.height_m, config.seed)
     settings = PlannerSettings()
     here = np.asarray(backend.joint_positions(), dtype=float)
     start = here.copy()

@@ -25,6 +25,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import fcl
 import numpy as np
@@ -41,7 +42,7 @@ log = logging.getLogger(__name__)
 TABLE = "table"
 #: Links of the tool that touch or hover close over what the robot measures.
 TOOL_LINKS = frozenset({"poke_tip", "spectrometer", "thermometer", "wrist_camera"})
-#: Their clearance is capped at this: a spectrometer reads 4.5 cm from a surface, where the
+#: Their clearance is capped at this: a spectrometer reads 5.5 cm from a surface, where the
 #: probe tip passes within a centimetre of it by design. The arm keeps the full margin.
 TOOL_MARGIN_M = 0.004
 
@@ -54,6 +55,12 @@ class TableBox:
     center: tuple[float, float] = (0.5, 0.0)
     height: float = 0.0
     thickness: float = 0.04
+
+    @classmethod
+    def of(cls, table: Any) -> TableBox:
+        """The box of a scene's (or a real cell's) table: anything with `size`, `center`,
+        `height` and `thickness`."""
+        return cls(tuple(table.size), tuple(table.center), table.height, table.thickness)
 
 
 @dataclass
