@@ -313,14 +313,19 @@ class Experimenter:
                 return
 
     def _render_query_views(self) -> list[ViewMaps]:
+        """The query views as selection ranks them (coverage of the measurements included)."""
+        measured = self._measured_points()
+        return [self._render(v, measured) for v in self._query_views()]
+
+    def _render(self, view: LoopView, measured: dict[str, np.ndarray] | None = None,
+                ) -> ViewMaps:
+        """`view`'s maps now, with the run's table model (and, given `measured`, the
+        selection's coverage terms)."""
+        s = self.config.selection
         with self.trainer.lock:
-            return [render_view_maps(self.trainer.field, v, self.config.selection.width,
-                                     self.scene.table.height, self.table_classes,
-                                     self._measured_points(),
-                                     self.config.selection.coverage_m,
-                                     self.config.selection.categorical_coverage,
-                                     table=self.table)
-                    for v in self._query_views()]
+            return render_view_maps(self.trainer.field, view, s.width, self.scene.table.height,
+                                    self.table_classes, measured, s.coverage_m,
+                                    s.categorical_coverage, table=self.table)
 
     def _measured_points(self) -> dict[str, np.ndarray]:
         """Per head, the 3D points of successful measurements so far."""
@@ -600,10 +605,7 @@ class Experimenter:
         view = self.views[0]
         if view.truth is None:
             return point, None
-        with self.trainer.lock:
-            maps = render_view_maps(self.trainer.field, view, self.config.selection.width,
-                                    self.scene.table.height, self.table_classes,
-                                    table=self.table)
+        maps = self._render(view)
         scores = score_view(maps, self.scene, self.trainer.heads, self.config.selection.width)
         self._alias(point, scores)
         return point, maps
@@ -653,12 +655,7 @@ class Experimenter:
                       rendered: ViewMaps | None = None) -> None:
         """The strip of `maps` (as chosen on) with the prediction after the interaction:
         `rendered`, that view rendered after training, or a render now."""
-        fresh = rendered
-        if fresh is None:
-            with self.trainer.lock:
-                fresh = render_view_maps(self.trainer.field, maps.view,
-                                         self.config.selection.width, self.scene.table.height,
-                                         self.table_classes, table=self.table)
+        fresh = rendered if rendered is not None else self._render(maps.view)
         head = mode.head
         truth = None
         if maps.view.truth is not None:
