@@ -15,7 +15,8 @@ from probefield.scenes.loading import load_scene
 from probefield_sdk import SensorTimeout
 
 
-def test_a_failed_interaction_is_recorded_masked_and_the_run_goes_on(tmp_path, monkeypatch):
+def _poke_times_out(monkeypatch, on_call: int) -> None:
+    """The `on_call`-th poke of the run loses its wrench stream (a sensor fault)."""
     from probefield_poke.primitive import PokePrimitive
 
     calls = {"n": 0}
@@ -23,11 +24,15 @@ def test_a_failed_interaction_is_recorded_masked_and_the_run_goes_on(tmp_path, m
 
     def flaky(self, robot, target, sensor):
         calls["n"] += 1
-        if calls["n"] == 2:
+        if calls["n"] == on_call:
             raise SensorTimeout("the wrench stream stopped")
         return original(self, robot, target, sensor)
 
     monkeypatch.setattr(PokePrimitive, "execute", flaky)
+
+
+def test_a_failed_interaction_is_recorded_masked_and_the_run_goes_on(tmp_path, monkeypatch):
+    _poke_times_out(monkeypatch, on_call=2)
     metrics, _ = small_run(tmp_path / "run", interactions=3)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert len(entries) == 3 and metrics["status"] == "finished"
@@ -39,6 +44,15 @@ def test_a_failed_interaction_is_recorded_masked_and_the_run_goes_on(tmp_path, m
     assert gap > FAILED_RADIUS_PX
 
 
+def test_with_count_failed_off_the_run_goes_on_until_enough_succeed(tmp_path, monkeypatch):
+    _poke_times_out(monkeypatch, on_call=1)
+    metrics, _ = small_run(tmp_path / "run", interactions=2, count_failed=False)
+    entries = RunRecord.open(tmp_path / "run").interactions()
+    assert metrics["status"] == "finished"
+    assert [e["success"] for e in entries] == [False, True, True]
+    assert metrics["successes"] == 2 and metrics["interactions"] == 3
+
+
 def _knock_over(backend, name: str) -> None:
     """Slide an object 12 cm away from the robot, as if the arm had shoved it (sim state only)."""
     model, data = backend.model, backend.data
@@ -47,26 +61,6 @@ def _knock_over(backend, name: str) -> None:
     data.qpos[address : address + 3] += [0.12, 0.0, 0.0]
     mujoco.mj_forward(model, data)
 
-
-
-def test_with_count_failed_off_the_run_goes_on_until_enough_succeed(tmp_path, monkeypatch):
-    from probefield_poke.primitive import PokePrimitive
-
-    calls = {"n": 0}
-    original = PokePrimitive.execute
-
-    def flaky(self, robot, target, sensor):
-        calls["n"] += 1
-        if calls["n"] == 1:
-            raise SensorTimeout("the wrench stream stopped")
-        return original(self, robot, target, sensor)
-
-    monkeypatch.setattr(PokePrimitive, "execute", flaky)
-    metrics, _ = small_run(tmp_path / "run", interactions=2, count_failed=False)
-    entries = RunRecord.open(tmp_path / "run").interactions()
-    assert metrics["status"] == "finished"
-    assert [e["success"] for e in entries] == [False, True, True]
-    assert metrics["successes"] == 2 and metrics["interactions"] == 3
 
 def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
     from probefield.experiment import session as session_module
