@@ -26,11 +26,11 @@ from numpy.typing import NDArray
 
 from probefield.motion.kinematics import ArmKinematics
 from probefield.robot.backend import RobotUnavailable
-from probefield.robot.franka.camera import Camera, RealSenseCamera
-from probefield.robot.franka.config import CameraConfig, RealRobotConfig, SensorDriver
+from probefield.robot.franka.camera import Camera
+from probefield.robot.franka.config import RealRobotConfig
+from probefield.robot.franka.drivers import SensorReader, open_camera_from
 from probefield.robot.rgbd import RGBDFrame
 from probefield_sdk import GuardedMove, MotionFailed, MotionTrace, Pose, SensorFault
-from probefield_sdk.references import resolve_reference
 
 log = logging.getLogger(__name__)
 
@@ -112,7 +112,7 @@ class FrankaBackend:
                 camera = open_camera_from(config.camera)
             self.camera = camera
             if sensors is None and open_camera:
-                sensors = {name: _SensorReader(driver) for name, driver in config.sensors.items()}
+                sensors = {name: SensorReader(driver) for name, driver in config.sensors.items()}
             self._sensors = dict(sensors or {})
         except BaseException:
             self.close()  # a camera or sensor that fails to open must not leave the arm held
@@ -467,33 +467,6 @@ class FrankaBackend:
                 robot.stop()  # a no-op when idle; poll_motion cannot tell (see guarded_move)
             except Exception as error:  # closing must not raise over the caller's own error
                 log.warning("stopping the robot on close: %s", error)
-
-
-def open_camera_from(config: CameraConfig) -> Camera:
-    """The configured camera: `driver`'s factory with its options, else the RealSense."""
-    if config.driver is None:
-        return RealSenseCamera(config)
-    camera = resolve_reference(config.driver)(**config.options)
-    if not isinstance(camera, Camera):
-        raise TypeError(f"camera driver {config.driver} returned {type(camera).__name__}, "
-                        "which has no capture() and close()")
-    return camera
-
-
-class _SensorReader:
-    """A sensor driver from `real.yaml`, read through the method the config names."""
-
-    def __init__(self, spec: SensorDriver) -> None:
-        self.driver = resolve_reference(spec.driver)(**spec.options)
-        self._read = getattr(self.driver, spec.read)
-
-    def read(self) -> Any:
-        return self._read()
-
-    def close(self) -> None:
-        close = getattr(self.driver, "close", None)
-        if close is not None:
-            close()
 
 
 def _torch_float64() -> Any:
