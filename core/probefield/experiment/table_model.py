@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from probefield.robot.rgbd import RGBDFrame, back_project
+from probefield.selection.table_prior import TABLE_MARGIN_M
 
 log = logging.getLogger(__name__)
 
@@ -80,7 +81,7 @@ class TableModel:
     """The table plane (`height`) and, when the scan showed enough of it, its colour."""
 
     height: float
-    margin_m: float = 0.01
+    margin_m: float = TABLE_MARGIN_M
     floor_m: float = MIN_FLOOR_M
     colour: tuple[float, float, float] | None = None
     scale: tuple[float, float, float] | None = None
@@ -89,7 +90,7 @@ class TableModel:
 
     @classmethod
     def fit(cls, frames: Sequence[RGBDFrame], table_height: float,
-            margin_m: float = 0.01) -> TableModel:
+            margin_m: float = TABLE_MARGIN_M) -> TableModel:
         """Learn the table's colour and height noise from scan frames."""
         labs, hs = [], []
         for frame in frames:
