@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from probefield.scenes.schema import Cloth, Scene, SceneObject
+from probefield.sim.cloth_layers import ClothSheet, refine, refinement_factor, stack
 from probefield.sim.object_bodies import euler_quat
 from probefield.sim.textures import add_material
 
@@ -119,15 +120,28 @@ def _vertex_normals(vertices: NDArray, faces: NDArray) -> NDArray:
     return normals / np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-12)
 
 
+def stacked_cloths(scene: Scene, settled: dict[str, NDArray]) -> dict[str, NDArray]:
+    """The settled sheets refined and stacked (`cloth_layers.stack`): grids (nx, ny, 3)."""
+    sheets = []
+    for obj in cloth_objects(scene):
+        shape: Cloth = obj.shape  # type: ignore[assignment]
+        grid = settled[obj.name].reshape(shape.grid[0], shape.grid[1], 3)
+        factor = refinement_factor(shape.size, shape.grid)
+        sheets.append(ClothSheet(obj.name, refine(grid, factor), shape.thickness,
+                                 obj.pose.position[2]))
+    return stack(sheets, scene.table.height)
+
+
 def add_cloth_meshes(
     spec: mujoco.MjSpec, scene: Scene, settled: dict[str, NDArray], seed: int = 0
 ) -> dict[str, list[str]]:
     """Static, non-colliding shell meshes of the settled cloths; returns geom names per object."""
     names: dict[str, list[str]] = {}
+    stacked = stacked_cloths(scene, settled)
     for obj in cloth_objects(scene):
         shape: Cloth = obj.shape  # type: ignore[assignment]
-        nx, ny = shape.grid
-        top = settled[obj.name]
+        nx, ny = stacked[obj.name].shape[:2]
+        top = stacked[obj.name].reshape(-1, 3)
         faces = _grid_faces(nx, ny)
         offset = _vertex_normals(top, faces) * shape.thickness
         vertices = np.concatenate([top + offset / 2, top - offset / 2])

@@ -1,7 +1,8 @@
 # Paper scene 2: a pile of laundry where colour does NOT follow material. The wool and the
 # cotton sheets share one colour; the synthetic one is striped in two colours, one of them
 # the same as the others'. The sheets are dropped from different heights and offsets and
-# settle into an overlapping pile once, when the scene is built (then cached).
+# settle into an overlapping pile once, when the scene is built (then cached); the one
+# dropped from highest (the synthetic) lies on top.
 name: laundry-pile
 description: Three overlapping cloths (wool, cotton, synthetic) whose colours do not follow material.
 
