@@ -36,8 +36,11 @@ def label_table(trainer: FieldTrainer, views: Sequence[LoopView], table: TableMo
             continue
         for mode in modes:
             if mode.background is not None:
-                trainer.add_mask_label(view.keyframe, mask, mode.head.name, mode.background,
-                                       confidence=confidence)
+                try:
+                    trainer.add_mask_label(view.keyframe, mask, mode.head.name,
+                                           mode.background, confidence=confidence)
+                except ValueError:  # only slivers of table, lost at training resolution
+                    continue
 
 
 def anchor(trainer: FieldTrainer, views: Sequence[LoopView], point: np.ndarray, head: str,
@@ -85,7 +88,10 @@ def place_measurement(trainer: FieldTrainer, views: Sequence[LoopView], mode: Ac
             h, w = view.frame.depth.shape
             full = np.zeros((h, w), bool)
             full[: mask.shape[0], : mask.shape[1]] = mask[:h, :w]
-            trainer.add_mask_label(view.keyframe, full, head, target, confidence)
+            try:
+                trainer.add_mask_label(view.keyframe, full, head, target, confidence)
+            except ValueError as exc:
+                log.warning("segment label not placed on keyframe %d: %s", view.keyframe, exc)
     return labelled
 
 

@@ -157,6 +157,9 @@ class FieldTrainer:
             m = np.asarray(mask, dtype=bool)[step // 2 :: step, step // 2 :: step]
             m = torch.as_tensor(m[: kf.shape[0], : kf.shape[1]], device=self.device)
             m = m & (kf.depth > 0)
+            if not bool(m.any()):
+                raise ValueError(f"the mask has no pixel with valid depth at keyframe "
+                                 f"{keyframe}'s training resolution")
             label = MaskLabel(keyframe, torch.nonzero(m), head, float(target), float(confidence))
             kf.masks.append(label)
             self.last_label_iteration = self.iteration
