@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 #: The SDK api version this package implements, "MAJOR.MINOR". A host accepts manifests of
 #: the same major version whose minor version is not newer than the one it was built with.
-API_VERSION = "1.1"
+API_VERSION = "1.2"
 
 _REF = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 _SHARED_NAME = re.compile(r"^[a-z][a-z0-9_\-]*$")
@@ -124,6 +124,15 @@ class ModeManifest(_Strict):
         default=False,
         description="True when acting moves things (push): the field switches to single-frame "
         "optimisation after each interaction.",
+    )
+    boundary_readings: bool = Field(
+        default=False,
+        description="True when a reading on the edge between two regions of the map is as "
+        "clean as one inside a region (a sensor that only looks at a spot, like the "
+        "spectrometer): the entropy strategy then keeps the ridge of uncertainty along the "
+        "map's class boundaries, where such readings move a boundary to its true place. "
+        "False (poke, push): that ridge is suppressed, since acting there may straddle two "
+        "objects.",
     )
     needs: list[str] = Field(
         default_factory=list, description="Robot capabilities required, e.g. ['wrench']."

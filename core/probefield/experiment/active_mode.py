@@ -64,6 +64,16 @@ def label_name(parts: ModeParts, value: float) -> str:
     return f"{float(value):.3g} {space.unit}"
 
 
+def entropy_options(options: dict[str, Any], parts: ModeParts) -> dict[str, Any]:
+    """The entropy strategy's options for this mode: the run's, with the suppression, when
+    the run does not set it, chosen by the mode: the ridges along the map's boundaries are
+    kept for a mode whose readings are clean there (`boundary_readings`), eroded away for
+    one that acts on the surface."""
+    out = dict(options)
+    out.setdefault("suppression", "none" if parts.manifest.boundary_readings else "erode")
+    return out
+
+
 def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene: Scene
              ) -> ActiveMode:
     """Build a mode's parts for this run and refuse it (before anything moves) when the
@@ -87,7 +97,7 @@ def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene
              ReachRule((0.0, 0.0), config.selection.reach_m), OffBoundaries()]
     try:
         strategy = make_strategy(config.strategy, registry,
-                                 **(config.strategy_options
+                                 **(entropy_options(config.strategy_options, parts)
                                     if config.strategy == "entropy" else {}))
     except TypeError as exc:
         raise RunConfigError(f"strategy_options do not fit strategy "

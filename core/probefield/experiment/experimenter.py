@@ -325,7 +325,8 @@ class Experimenter:
         with self.trainer.lock:
             return render_view_maps(self.trainer.field, view, s.width, self.scene.table.height,
                                     self.table_classes, measured, s.coverage_m,
-                                    s.categorical_coverage, table=self.table)
+                                    s.categorical_coverage, table=self.table,
+                                    refine_iterations=s.refine_iterations)
 
     def _measured_points(self) -> dict[str, np.ndarray]:
         """Per head, the 3D points of successful measurements so far."""
@@ -680,7 +681,8 @@ class Experimenter:
                 with self.trainer.lock:
                     self.heldout = score_heldout(self.backend, self.trainer.field, self.scene,
                                                  self.config.selection.width,
-                                                 self.table_classes, self.table)
+                                                 self.table_classes, self.table,
+                                                 self.config.selection.refine_iterations)
             self._save_checkpoint()
             self._write_meshes()
             if self.config.images:

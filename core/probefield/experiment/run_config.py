@@ -78,7 +78,15 @@ class SelectionConfig(_Model):
                                         "also rank by this weight times that coverage term, "
                                         "so objects far from every measurement get asked "
                                         "even when the map is (falsely) confident (beyond "
-                                        "the paper); 0: the paper's pure entropy.")
+                                        "the paper); the weight is in units of the entropy "
+                                        "of a two-way tie (1.0 on a 2-class head, 0.33 on an "
+                                        "8-class one); 0: the paper's pure entropy.")
+    refine_iterations: int = Field(150, ge=0, le=2000, description="Categorical maps: "
+                                   "average the class probabilities with their neighbours "
+                                   "this many times (at 160 px), never across a depth step "
+                                   "or colour edge of the view's capture, so a region's "
+                                   "class reaches up to its visible outline (beyond the "
+                                   "paper); 0: the field's map as rendered.")
     confident_below: float | None = Field(None, ge=0.0, le=1.0, description="Stop early when "
                                           "no pixel the mode could act on has a normalised "
                                           "uncertainty above this; None: always run all "
@@ -112,9 +120,10 @@ class RunConfig(_Model):
                                "succeed (the stop after 8 failures in a row still holds).")
     strategy: str = Field("entropy", description="entropy, random, segment or a plugin's.")
     strategy_options: dict[str, Any] = Field(
-        default_factory=lambda: {"suppression": "erode"},
+        default_factory=dict,
         description="Keyword options of the strategy (entropy: suppression "
-        "clip|gaussian|erode|none).")
+        "clip|gaussian|erode|none; unset, each mode's: 'none' for a mode whose readings are "
+        "clean on a boundary (spectro), else 'erode').")
     preset: Literal["default", "paper"] = "default"
     seed: int = 0
     robot: Literal["sim", "franka"] = "sim"

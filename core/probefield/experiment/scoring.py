@@ -74,7 +74,7 @@ def mean_uncertainty(maps: ViewMaps, head: str, table_height_margin: float = 0.0
 
 def score_heldout(backend: Any, field_net: PropertyField, scene: Scene, width: int,
                   table_classes: dict[str, int], table: TableModel | None = None,
-                  ) -> dict[str, Any]:
+                  refine_iterations: int = 0) -> dict[str, Any]:
     """Scores from the scene's fixed cameras, views the field never trained on ({} when the
     backend has none), averaged over them."""
     cameras = list(getattr(getattr(backend, "world", None), "view_cameras", []))
@@ -85,7 +85,7 @@ def score_heldout(backend: Any, field_net: PropertyField, scene: Scene, width: i
         frame = backend.capture(camera)
         view = LoopView(np.zeros(7), frame, -1, backend.ground_truth(frame))
         maps = render_view_maps(field_net, view, width, scene.table.height, table_classes,
-                                table=table)
+                                table=table, refine_iterations=refine_iterations)
         for head, values in score_view(maps, scene, field_net.specs, width).items():
             for key, value in values.items():
                 scores.setdefault(f"{head}.{key}", []).append(value)

@@ -22,7 +22,6 @@ colour:
 from __future__ import annotations
 
 import logging
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -30,6 +29,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.experiment.frame_cache import FrameCache
 from probefield.robot.rgbd import RGBDFrame, back_project
 from probefield.selection.table_prior import TABLE_MARGIN_M
 
@@ -85,8 +85,8 @@ class TableModel:
     floor_m: float = MIN_FLOOR_M
     colour: tuple[float, float, float] | None = None
     scale: tuple[float, float, float] | None = None
-    _cache: dict[int, tuple[weakref.ref, TableMasks]] = field(
-        default_factory=dict, compare=False, repr=False)
+    _cache: FrameCache[TableMasks] = field(
+        default_factory=lambda: FrameCache(CACHE_FRAMES), compare=False, repr=False)
 
     @classmethod
     def fit(cls, frames: Sequence[RGBDFrame], table_height: float,
@@ -141,14 +141,9 @@ class TableModel:
     def frame_masks(self, frame: RGBDFrame, stride: int = 1) -> TableMasks:
         """`masks` of a frame at full resolution, sampled every `stride`-th pixel as the
         loop's selection images are; kept for the frames asked about most recently."""
-        hit = self._cache.get(id(frame))
-        if hit is None or hit[0]() is not frame:
-            k = frame.intrinsics
-            full = self.masks(frame.depth, frame.rgb, frame.pose, (k.fx, k.fy, k.cx, k.cy))
-            hit = (weakref.ref(frame), full)
-            self._cache[id(frame)] = hit
-            while len(self._cache) > CACHE_FRAMES:
-                self._cache.pop(next(iter(self._cache)))
-        full, s = hit[1], stride
+        k = frame.intrinsics
+        full = self._cache.get(frame, lambda: self.masks(frame.depth, frame.rgb, frame.pose,
+                                                         (k.fx, k.fy, k.cx, k.cy)))
+        s = stride
         return TableMasks(full.table[::s, ::s], full.off_table[::s, ::s],
                           full.not_actionable[::s, ::s])

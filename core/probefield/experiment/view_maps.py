@@ -9,10 +9,13 @@ ensemble spread divided by the head's range, so both kinds rank on a 0..1 scale.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.experiment.edge_aware_map import diffuse_within, surface_breaks
+from probefield.experiment.frame_cache import FrameCache
 from probefield.experiment.table_model import TableModel
 from probefield.experiment.views import LoopView
 from probefield.field.geometry import surface_maps
@@ -57,8 +60,13 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
                      measured: dict[str, NDArray] | None = None,
                      coverage_m: float = COVERAGE_M,
                      categorical_coverage: float = 0.0,
-                     table: TableModel | None = None) -> ViewMaps:
+                     table: TableModel | None = None,
+                     refine_iterations: int = 0) -> ViewMaps:
     """Render `view` at about `width` px, guided by its measured depth.
+
+    `refine_iterations` > 0 sharpens categorical maps at the breaks the view's capture
+    shows (`edge_aware_map`; the count is for a 160 px map, scaled with the square of the
+    width so the reach in the scene stays the same).
 
     `table` tells the table top from the view's measured depth and colour; without it the
     table is whatever is low and faces up in the rendered geometry (`table_plane`), which
@@ -66,7 +74,8 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
 
     `measured` holds, per head, the 3D points measured so far (N, 3); see `coverage`,
     which a continuous head's score always includes and a categorical head's with the
-    weight `categorical_coverage` (0: off, the paper's pure entropy).
+    weight `categorical_coverage` (0: off, the paper's pure entropy) in units of
+    `two_way_tie`.
     """
     intr = view.small_intrinsics(width)
     height_px, width_px = view.small_shape(width)
@@ -81,15 +90,41 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
         plane, off = verdict.table, verdict.off_table
     else:
         plane, off = table_plane(heights, surface.normals), None
+    breaks, iterations = None, 0
+    if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
+        breaks = view_breaks(view.frame, view.step(width))
+        iterations = round(refine_iterations * (width_px / 160) ** 2)
     for name, spec in field_net.specs.items():
         out.heads[name] = head_maps(rendered, spec, heights, table_classes.get(name), plane,
-                                    off)
-        weight = 1.0 if spec.kind == "continuous" else categorical_coverage
+                                    off, breaks, iterations)
+        weight = (1.0 if spec.kind == "continuous" else
+                  categorical_coverage * two_way_tie(len(spec.classes), name in table_classes))
         if measured is not None and weight > 0:
             far = weight * coverage(surface.points, measured.get(name), coverage_m)
             out.heads[name].score = np.where(rendered.valid,
                                              np.maximum(out.heads[name].score, far), 0.0)
     return out
+
+
+_BREAKS: FrameCache[NDArray[np.bool_]] = FrameCache()
+
+
+def view_breaks(frame: Any, step: int) -> NDArray[np.bool_]:
+    """`surface_breaks` of a capture, computed once per capture and step: a view is
+    rendered several times per interaction (selection, scoring, images)."""
+    return _BREAKS.get(frame, lambda: surface_breaks(frame, step), key=step)
+
+
+def two_way_tie(classes: int, has_table: bool) -> float:
+    """Normalised entropy, off the table, of an even split between two classes.
+
+    Entropy is normalised by log of the classes possible (the table's ruled out off the
+    table), so a boundary between two classes scores 1.0 on a soft/rigid head but 0.33 on
+    a nine-material head. The coverage weight is counted in this unit so that "far from
+    every reading" ranks the same against "on a boundary" whatever the number of classes.
+    """
+    possible = classes - 1 if has_table else classes
+    return float(np.log(2.0) / np.log(max(possible, 2)))
 
 
 def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArray:
@@ -109,10 +144,13 @@ def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArr
 
 def head_maps(rendered: RenderedView, spec: HeadSpec, heights: NDArray,
               table_class: int | None, plane: NDArray[np.bool_] | None = None,
-              off_table: NDArray[np.bool_] | None = None) -> HeadMaps:
+              off_table: NDArray[np.bool_] | None = None,
+              breaks: NDArray[np.bool_] | None = None, refine_iterations: int = 0) -> HeadMaps:
     valid = rendered.valid
     if spec.kind == "categorical":
         probs = rendered.probabilities[spec.name]
+        if breaks is not None and refine_iterations > 0:
+            probs = diffuse_within(probs, breaks, valid, refine_iterations)
         if table_class is not None:
             probs, entropy = restrict_table_class(probs, heights, table_class, plane=plane,
                                                   off_table=off_table)

@@ -29,6 +29,7 @@ MANIFEST = ModeManifest(
     label_space=CategoricalLabels(classes=list(MATERIALS), background=BACKGROUND),
     loss="cross_entropy",
     needs=["spectrometer"],
+    boundary_readings=True,
     sensor="probefield_spectro.sensor:SpectrometerSensor",
     primitive="probefield_spectro.primitive:HoverAndRead",
     feasibility="probefield_spectro.feasibility:FacingFlatSurface",

@@ -1,0 +1,84 @@
+"""Sharpening a view's property map at the edges its capture shows (beyond the paper).
+
+The field spreads labels by position, at the scale of its encoding (centimetres), so
+where two regions of one colour meet, two sheets of the same cloth, its class boundary
+falls somewhere between the readings. The capture itself shows where the surface breaks:
+a step of a few millimetres in depth, or a colour edge. Averaging the rendered class
+probabilities with their neighbours, a few hundred times, but never across such a break,
+pulls each region's probabilities together up to its visible outline, so a strip the field
+got wrong next to a region it got right takes that region's class. Smooth surfaces with
+no break in depth or colour are only smoothed, not changed in kind.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from scipy import sparse
+
+from probefield.robot.rgbd import RGBDFrame
+
+#: Depth change (mm) between neighbouring native pixels, after a 5 px median, that is a
+#: break. On the laundry pile seen from 0.5 m, 99 % of the pixel pairs inside a sheet
+#: (wrinkles, noise) stay under it, and half of those across a sheet's edge go over it.
+STEP_MM = 3.0
+#: Colour change between neighbouring native pixels (CIE76 delta E, after a 3 px blur)
+#: that is a break.
+EDGE_DELTA_E = 10.0
+
+
+def surface_breaks(frame: RGBDFrame, step: int, step_mm: float = STEP_MM,
+                   edge_delta_e: float = EDGE_DELTA_E) -> NDArray[np.bool_]:
+    """Breaks at the map's resolution (native / `step`): a map pixel is a break when any
+    native pixel of its block is a depth step, a colour edge or has no depth."""
+    depth = np.asarray(frame.depth, dtype=np.float32)
+    smooth = cv2.medianBlur(depth, 5) * 1000.0
+    jump = np.zeros_like(smooth)  # largest change to a 4-neighbour
+    across, down = np.abs(np.diff(smooth, axis=1)), np.abs(np.diff(smooth, axis=0))
+    jump[:, :-1] = across
+    jump[:, 1:] = np.maximum(jump[:, 1:], across)
+    jump[:-1] = np.maximum(jump[:-1], down)
+    jump[1:] = np.maximum(jump[1:], down)
+    lab = cv2.cvtColor(np.ascontiguousarray(np.asarray(frame.rgb)[..., :3]),
+                       cv2.COLOR_RGB2LAB).astype(np.float32)
+    lab[..., 0] *= 100.0 / 255.0
+    lab[..., 1:] -= 128.0
+    lab = cv2.GaussianBlur(lab, (3, 3), 0)
+    colour = np.sqrt(sum(np.hypot(*np.gradient(lab[..., c])) ** 2 for c in range(3)))
+    native = (depth <= 0) | (jump >= step_mm) | (colour >= edge_delta_e)
+    h, w = native.shape[0] // step, native.shape[1] // step
+    return native[: h * step, : w * step].reshape(h, step, w, step).any(axis=(1, 3))
+
+
+def diffuse_within(probabilities: NDArray, breaks: NDArray[np.bool_], valid: NDArray[np.bool_],
+                   iterations: int) -> NDArray[np.float64]:
+    """`probabilities` (H, W, C) averaged over 4-neighbours `iterations` times, never across
+    a break: a pixel gives to and takes from a neighbour only when neither is a break.
+
+    Break pixels keep their own values; `breaks` and `valid` may be smaller than the map
+    (a native size not divisible by the step), the rest of the map counts as a break.
+    One averaging step is a sparse (H*W)^2 matrix, applied `iterations` times.
+    """
+    p = np.asarray(probabilities, dtype=np.float64)
+    h, w, c = p.shape
+    free = np.zeros((h, w), bool)
+    bh, bw = min(h, breaks.shape[0]), min(w, breaks.shape[1])
+    free[:bh, :bw] = ~breaks[:bh, :bw]
+    free &= np.asarray(valid, dtype=bool)
+    if iterations <= 0 or not free.any():
+        return p.copy()
+    index = np.arange(h * w).reshape(h, w)
+    down = free[:-1] & free[1:]
+    right = free[:, :-1] & free[:, 1:]
+    a = np.concatenate([index[:-1][down], index[:, :-1][right]])
+    b = np.concatenate([index[1:][down], index[:, 1:][right]])
+    rows = np.concatenate([a, b, np.arange(h * w)])
+    cols = np.concatenate([b, a, np.arange(h * w)])
+    links = sparse.csr_matrix((np.ones(len(rows), np.float32), (rows, cols)),
+                              shape=(h * w, h * w))
+    step = sparse.diags(1.0 / np.asarray(links.sum(axis=1)).ravel()) @ links
+    flat = p.reshape(h * w, c).astype(np.float32)
+    for _ in range(iterations):
+        flat = step @ flat
+    return flat.reshape(h, w, c).astype(np.float64)
