@@ -2,8 +2,8 @@
 
     python benchmarks/selection.py [--scene rigidity-mix] [--train-s 10] [--steps 5]
 
-Bar (issue 5, 2-core CPU): one selection step (render 160x120, mask, pick a feasible target
-with IK + path check) <= 1 s.
+Bar (issue 5, 2-core CPU): one selection step (render 160x120, sharpen the map at the
+capture's breaks as the loop does, mask, pick a feasible target with IK + path check) <= 1 s.
 """
 
 from __future__ import annotations
@@ -15,6 +15,9 @@ import time
 import numpy as np
 import torch
 
+from probefield.experiment.edge_aware_map import diffuse_within
+from probefield.experiment.run_config import SelectionConfig
+from probefield.experiment.view_maps import view_breaks
 from probefield.feasibility.mask import FeasibilityMask, QueryMask
 from probefield.feasibility.rules import OffBoundaries, OffTablePlane, ReachRule
 from probefield.field.config import preset
@@ -25,6 +28,7 @@ from probefield.field.views import render_view
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
 from probefield.plugin_host import load_plugins
+from probefield.selection.entropy_selector import normalised_entropy
 from probefield.selection.selection_step import select_target
 from probefield.selection.strategies import make_strategy
 from probefield.sim.factory import make_sim_robot
@@ -32,6 +36,7 @@ from probefield_sdk import Pose
 from probefield_sdk.mode_parts import build_mode
 
 W, H = 160, 120
+REFINE_ITERATIONS = SelectionConfig().refine_iterations
 
 
 def main() -> None:
@@ -73,14 +78,17 @@ def main() -> None:
         view = render_view(trainer.field, frames[0].pose, W, H, small,
                            depth=frames[0].depth[::4, ::4])
         maps = surface_maps(np.where(view.valid, view.depth, 0.0), frames[0].pose, small, table)
-        chosen = select_target(maps, {"entropy": view.entropy["rigidity"],
+        probs = diffuse_within(view.probabilities["rigidity"], view_breaks(frames[0], 4),
+                               view.valid, REFINE_ITERATIONS)
+        chosen = select_target(maps, {"entropy": normalised_entropy(probs),
                                       "rgb": view.colour, "depth": view.depth},
                                strategy, feasibility, query, kinematics, world, q_now,
                                pre_contact, tool="poke_tip")
         times.append(time.perf_counter() - start)
         picks.append(None if chosen is None else (chosen.pixel, chosen.candidates))
-    print(f"selection step on {args.scene} (160x120, entropy, poke rule + reach/table/"
-          f"boundary, IK + path check): median {statistics.median(times) * 1000:.0f} ms, "
+    print(f"selection step on {args.scene} (160x120, entropy on the sharpened map, poke rule "
+          f"+ reach/table/boundary, IK + path check): "
+          f"median {statistics.median(times) * 1000:.0f} ms, "
           f"max {max(times) * 1000:.0f} ms over {args.steps} steps (bar <= 1000 ms)")
     print(f"picks (pixel, candidates ranked): {picks}")
     print(f"query mask: {query.summary()}")

@@ -78,9 +78,7 @@ class SelectionConfig(_Model):
                                         "also rank by this weight times that coverage term, "
                                         "so objects far from every measurement get asked "
                                         "even when the map is (falsely) confident (beyond "
-                                        "the paper); the weight is in units of the entropy "
-                                        "of a two-way tie (1.0 on a 2-class head, 0.33 on an "
-                                        "8-class one); 0: the paper's pure entropy.")
+                                        "the paper); 0: the paper's pure entropy.")
     refine_iterations: int = Field(150, ge=0, le=2000, description="Categorical maps: "
                                    "average the class probabilities with their neighbours "
                                    "this many times (at 160 px), never across a depth step "

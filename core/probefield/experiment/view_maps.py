@@ -74,8 +74,7 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
 
     `measured` holds, per head, the 3D points measured so far (N, 3); see `coverage`,
     which a continuous head's score always includes and a categorical head's with the
-    weight `categorical_coverage` (0: off, the paper's pure entropy) in units of
-    `two_way_tie`.
+    weight `categorical_coverage` (0: off, the paper's pure entropy).
     """
     intr = view.small_intrinsics(width)
     height_px, width_px = view.small_shape(width)
@@ -97,8 +96,7 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
     for name, spec in field_net.specs.items():
         out.heads[name] = head_maps(rendered, spec, heights, table_classes.get(name), plane,
                                     off, breaks, iterations)
-        weight = (1.0 if spec.kind == "continuous" else
-                  categorical_coverage * two_way_tie(len(spec.classes), name in table_classes))
+        weight = 1.0 if spec.kind == "continuous" else categorical_coverage
         if measured is not None and weight > 0:
             far = weight * coverage(surface.points, measured.get(name), coverage_m)
             out.heads[name].score = np.where(rendered.valid,
@@ -113,18 +111,6 @@ def view_breaks(frame: Any, step: int) -> NDArray[np.bool_]:
     """`surface_breaks` of a capture, computed once per capture and step: a view is
     rendered several times per interaction (selection, scoring, images)."""
     return _BREAKS.get(frame, lambda: surface_breaks(frame, step), key=step)
-
-
-def two_way_tie(classes: int, has_table: bool) -> float:
-    """Normalised entropy, off the table, of an even split between two classes.
-
-    Entropy is normalised by log of the classes possible (the table's ruled out off the
-    table), so a boundary between two classes scores 1.0 on a soft/rigid head but 0.33 on
-    a nine-material head. The coverage weight is counted in this unit so that "far from
-    every reading" ranks the same against "on a boundary" whatever the number of classes.
-    """
-    possible = classes - 1 if has_table else classes
-    return float(np.log(2.0) / np.log(max(possible, 2)))
 
 
 def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArray:
