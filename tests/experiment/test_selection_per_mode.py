@@ -1,10 +1,12 @@
-"""The entropy strategy's boundary suppression is chosen by the mode unless the run says."""
+"""How the loop ranks for a mode: the suppression the mode chooses, the coverage weight
+over the run."""
 
 from __future__ import annotations
 
 import pytest
 
 from probefield.experiment.active_mode import entropy_options
+from probefield.experiment.view_maps import scheduled_weight
 from probefield.plugin_host import shared_registry
 from probefield_sdk.mode_parts import build_mode
 
@@ -21,3 +23,11 @@ def test_the_run_configs_suppression_wins_over_the_modes() -> None:
     parts = build_mode(shared_registry(), "spectro")
     assert entropy_options({"suppression": "clip", "clip_fraction": 0.5}, parts) == {
         "suppression": "clip", "clip_fraction": 0.5}
+
+
+def test_a_scheduled_coverage_weight_falls_from_the_first_interaction_to_the_last() -> None:
+    assert scheduled_weight(0.5, None, 20, 30) == 0.5
+    assert scheduled_weight(0.5, 0.2, 0, 30) == pytest.approx(0.5)
+    assert scheduled_weight(0.5, 0.2, 29, 30) == pytest.approx(0.2)
+    assert scheduled_weight(0.5, 0.2, 40, 30) == pytest.approx(0.2)  # resumed past the end
+    assert 0.2 < scheduled_weight(0.5, 0.2, 10, 30) < 0.5

@@ -53,7 +53,7 @@ from probefield.experiment.scoring import (
     truth_for_head,
 )
 from probefield.experiment.table_model import TableModel
-from probefield.experiment.view_maps import ViewMaps, render_view_maps
+from probefield.experiment.view_maps import ViewMaps, render_view_maps, scheduled_weight
 from probefield.experiment.views import LoopView, visible_pixel
 from probefield.feasibility.mask import QueryMask
 from probefield.field.config import preset
@@ -325,8 +325,14 @@ class Experimenter:
         with self.trainer.lock:
             return render_view_maps(self.trainer.field, view, s.width, self.scene.table.height,
                                     self.table_classes, measured, s.coverage_m,
-                                    s.categorical_coverage, table=self.table,
+                                    self._categorical_coverage(), table=self.table,
                                     refine_iterations=s.refine_iterations)
+
+    def _categorical_coverage(self) -> float:
+        """The coverage weight for the next interaction (`categorical_coverage_end`)."""
+        s = self.config.selection
+        return scheduled_weight(s.categorical_coverage, s.categorical_coverage_end,
+                                len(self.entries), self.config.interactions)
 
     def _measured_points(self) -> dict[str, np.ndarray]:
         """Per head, the 3D points of successful measurements so far."""

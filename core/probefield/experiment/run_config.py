@@ -79,6 +79,10 @@ class SelectionConfig(_Model):
                                         "so objects far from every measurement get asked "
                                         "even when the map is (falsely) confident (beyond "
                                         "the paper); 0: the paper's pure entropy.")
+    categorical_coverage_end: float | None = Field(
+        None, ge=0.0, le=1.0, description="If set, the categorical coverage weight falls "
+        "linearly from categorical_coverage at the first interaction to this at the last: "
+        "explore every object first, then refine the boundaries; None: constant.")
     refine_iterations: int = Field(150, ge=0, le=2000, description="Categorical maps: "
                                    "average the class probabilities with their neighbours "
                                    "this many times (at 160 px), never across a depth step "

@@ -113,6 +113,14 @@ def view_breaks(frame: Any, step: int) -> NDArray[np.bool_]:
     return _BREAKS.get(frame, lambda: surface_breaks(frame, step), key=step)
 
 
+def scheduled_weight(start: float, end: float | None, done: int, total: int) -> float:
+    """A weight falling linearly from `start` (first interaction) to `end` (the last of
+    `total`), `done` interactions in; constant `start` when `end` is None."""
+    if end is None:
+        return start
+    return start + (end - start) * min(done / max(total - 1, 1), 1.0)
+
+
 def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArray:
     """1 - exp(-(d / scale)^2), d the distance of each point to the nearest measurement.
 
