@@ -19,10 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from probefield.experiment.run_config import load_run_config
-from probefield.experiment.scan import scan_goals
+from probefield.experiment.scan import planning_models, scan_goals
 from probefield.experiment.views import project
-from probefield.motion.collision_world import CollisionWorld, TableBox
-from probefield.motion.kinematics import ArmKinematics
 from probefield.plugin_host import shared_registry
 from probefield.robot.rgbd import back_project
 from probefield.scenes.loading import load_scene
@@ -35,8 +33,7 @@ def first_view(record: Path):  # type: ignore[no-untyped-def]
     """(frame, truth, head) of the record's interaction view, re-captured in a fresh sim."""
     config = load_run_config(record / "config.yaml")
     loaded = load_scene(config.scene)
-    kinematics = ArmKinematics()
-    world = CollisionWorld(kinematics, TableBox.of(loaded.scene.table))
+    kinematics, world = planning_models(None, loaded.scene)
     s = config.scan
     goals = scan_goals(kinematics, world, loaded.scene, s.views, s.radius_m, s.height_m,
                        config.seed)

@@ -45,7 +45,7 @@ from probefield.experiment.mesh_box import mesh_box
 from probefield.experiment.metrics import interactions_to
 from probefield.experiment.record import RunRecord
 from probefield.experiment.run_config import RunConfig
-from probefield.experiment.scan import capture_view, scan, self_filtered
+from probefield.experiment.scan import capture_view, planning_models, scan, self_filtered
 from probefield.experiment.scoring import (
     mean_uncertainty,
     score_heldout,
@@ -60,8 +60,6 @@ from probefield.field.config import preset
 from probefield.field.geometry import colour_mesh, extract_mesh, save_mesh_ply
 from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
-from probefield.motion.collision_world import CollisionWorld, TableBox
-from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import TransferCheck
 from probefield.scenes.schema import Scene
@@ -130,9 +128,7 @@ class Experimenter:
         self._check_setup()
         self.modes = [activate(mode_id, config, registry, backend, scene)
                       for mode_id in config.modes]
-        # the arm's own description when the backend has one (a real cell's `urdf:`)
-        self.kinematics = ArmKinematics(getattr(backend, "urdf", None))
-        self.world = CollisionWorld(self.kinematics, TableBox.of(scene.table))
+        self.kinematics, self.world = planning_models(backend, scene)
         robot = scene.robot
         self.robot = PlannedRobot(backend, self.kinematics, self.world,
                                   workspace=(robot.workspace_low, robot.workspace_high))

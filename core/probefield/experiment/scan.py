@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from typing import Any
 
 import numpy as np
 
 from probefield.experiment.views import LoopView
 from probefield.field.trainer import FieldTrainer
-from probefield.motion.collision_world import CollisionWorld
+from probefield.motion.collision_world import CollisionWorld, TableBox
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.scan_views import scan_views
@@ -51,6 +52,13 @@ def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer) -> L
     assert kf is not None
     truth = robot.backend.ground_truth(frame) if hasattr(robot.backend, "ground_truth") else None
     return LoopView(np.asarray(q, float).copy(), frame, kf.index, truth)
+
+
+def planning_models(backend: Any, scene: Scene) -> tuple[ArmKinematics, CollisionWorld]:
+    """The kinematics (the backend's own `urdf` when it has one, a real cell's) and the
+    collision world (the scene's table) a run plans with; the dry run uses the same."""
+    kinematics = ArmKinematics(getattr(backend, "urdf", None))
+    return kinematics, CollisionWorld(kinematics, TableBox.of(scene.table))
 
 
 def scan_goals(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene, n_views: int,

@@ -58,14 +58,11 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
     limits and workspace box) is asked too. Motions after the scan depend on the map and
     are planned, checked the same way, during the run.
     """
-    from probefield.experiment.scan import scan_goals
-    from probefield.motion.collision_world import CollisionWorld, TableBox
-    from probefield.motion.kinematics import ArmKinematics
+    from probefield.experiment.scan import planning_models, scan_goals
     from probefield.motion.planner import PlannerSettings, PlanningFailed, plan_joint_path
     from probefield.motion.scan_views import CAMERA
 
-    kinematics = ArmKinematics(getattr(backend, "urdf", None))  # as the Experimenter does
-    world = CollisionWorld(kinematics, TableBox.of(scene.table))
+    kinematics, world = planning_models(backend, scene)  # as the Experimenter plans
     s = config.scan
     goals = scan_goals(kinematics, world, scene, s.views, s.radius_m, s.height_m, config.seed)
     settings = PlannerSettings()
