@@ -56,8 +56,9 @@ def diffuse_within(probabilities: NDArray, breaks: NDArray[np.bool_], valid: NDA
     """`probabilities` (H, W, C) averaged over 4-neighbours `iterations` times, never across
     a break: a pixel gives to and takes from a neighbour only when neither is a break.
 
-    Break pixels keep their own values; `breaks` and `valid` may be smaller than the map
-    (a native size not divisible by the step), the rest of the map counts as a break.
+    Break pixels keep their own values. `valid` has the map's shape; `breaks` may be
+    smaller (a native size not divisible by the step), the rest of the map counts as a
+    break.
     One averaging step is a sparse (H*W)^2 matrix, applied `iterations` times.
     """
     p = np.asarray(probabilities, dtype=np.float64)

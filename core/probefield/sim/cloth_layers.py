@@ -72,8 +72,9 @@ def stack(sheets: list[ClothSheet], table_height: float) -> dict[str, NDArray[np
     """Each sheet's (refined) vertex grid lifted to lie above the table and the sheets
     below it; a sheet dropped from higher lands later, so it goes on top (ties: file order).
 
-    A vertex's support is the highest top face of the sheets already placed within one
-    fine cell's diagonal of it, so the gaps between their vertices are covered too.
+    A vertex's support is the highest top face of the sheets already placed within three
+    quarters of a fine cell's diagonal of it, so the gaps between their vertices are
+    covered too.
     """
     placed_xy: list[NDArray] = []
     placed_top: list[NDArray] = []
