@@ -237,7 +237,7 @@ def face_masks(maps: SurfaceMaps) -> dict[str, NDArray[np.bool_]]:
 
 def test_feasibility_accepts_the_visible_side_faces_only() -> None:
     maps = box_on_table_view()
-    mask = SideFaceRule(PushSettings())(maps)
+    mask = SideFaceRule(PushSettings(edge_margin=0.0))(maps)
     faces = face_masks(maps)
     assert faces["-y"].sum() > 20  # the front face; +x is seen nearly edge-on, a thin strip
     for name in ("+x", "-y"):
@@ -246,6 +246,61 @@ def test_feasibility_accepts_the_visible_side_faces_only() -> None:
     for name in ("top", "table", "low"):
         assert not mask[faces[name]].any(), name
     assert not mask[~maps.usable()].any()
+
+
+def test_feasibility_keeps_pushes_away_from_a_faces_ends() -> None:
+    """The front face is 16 cm long (x in +-8 cm): its middle stays, its last cm goes."""
+    maps = box_on_table_view(96, 128)
+    mask = SideFaceRule(PushSettings())(maps)
+    front = face_masks(maps)["-y"]
+    x = maps.points[..., 0]
+    assert mask[front & (np.abs(x) <= 0.05)].all()
+    assert not mask[front & (np.abs(x) >= 0.07)].any()
+    assert front[np.abs(x) >= 0.07].sum() > 10  # the ends are in view, and refused
+    assert not mask[~(front | face_masks(maps)["+x"])].any()
+
+
+def test_feasibility_refuses_a_normal_that_turns_away_from_its_face() -> None:
+    """As a field renders a rounded corner: the push would cross the face at a slant."""
+    maps = box_on_table_view(96, 128)
+    front = face_masks(maps)["-y"]
+    x = maps.points[..., 0]
+    strip = front & (np.abs(x) <= 0.004)  # a crease a few pixels wide
+
+    def turned(deg: float) -> NDArray[np.bool_]:
+        a = np.radians(deg)
+        normals = maps.normals.copy()
+        normals[strip] = [np.sin(a), -np.cos(a), 0.0]
+        return SideFaceRule(PushSettings())(dataclasses.replace(maps, normals=normals))
+
+    assert turned(5.0)[strip].all()  # the noise of a fitted normal
+    assert not turned(30.0)[strip].any()
+    assert turned(30.0)[front & (np.abs(x) > 0.04) & (np.abs(x) <= 0.05)].all()
+
+
+def cylinder_view(radius: float = 0.0375, height: float = 0.10, px: float = 0.003
+                  ) -> SurfaceMaps:
+    """An upright cylinder seen head-on along +x by an orthographic camera."""
+    y = np.arange(-0.06, 0.06 + 1e-9, px)
+    z = np.arange(height, 0.0, -px)
+    yy, zz = np.meshgrid(y, z)
+    hit = np.abs(yy) < radius
+    theta = np.arcsin(np.clip(yy / radius, -1.0, 1.0))
+    points = np.stack([-radius * np.cos(theta), yy, zz], axis=-1)
+    normals = np.stack([-np.cos(theta), np.sin(theta), np.zeros_like(yy)], axis=-1)
+    return SurfaceMaps(depth=np.where(hit, 1.0 + points[..., 0], 0.0), points=points,
+                       normals=np.where(hit[..., None], normals, 0.0),
+                       curvature=np.where(hit, 1.0 / radius, 0.0), valid=hit,
+                       camera_position=np.array([-1.0, 0.0, 0.05]))
+
+
+def test_feasibility_accepts_a_cylinder_where_the_push_points_through_its_axis() -> None:
+    maps = cylinder_view()
+    mask = SideFaceRule(PushSettings())(maps)
+    y, height = maps.points[..., 1], maps.height
+    band = maps.valid & (height >= 0.02) & (height <= 0.08)
+    assert mask[band & (np.abs(y) <= 0.005)].all()
+    assert not mask[band & (np.abs(y) >= 0.03)].any()  # the flanks, seen at a slant
 
 
 def test_feasibility_rejects_faces_turned_away_from_the_camera() -> None:

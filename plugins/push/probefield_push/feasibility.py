@@ -5,8 +5,9 @@ tool waits `standoff` out along the horizontal normal; when the face looks towar
 camera that point lies on the camera's side of the face, in space the camera looked
 through on its way to the face, so it is free unless another object stands between face
 and camera within the standoff. The standoff point must also clear the table by
-`min_height`. The host's motion planner remains the final word: `move_to` raises
-MotionFailed where this approximation is wrong.
+`min_height`. The contact must also lie `edge_margin` inside its face, with a normal that
+agrees with the face around it (`face_continuation`). The host's motion planner remains
+the final word: `move_to` raises MotionFailed where this approximation is wrong.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield_push.face_continuation import face_continues
 from probefield_push.settings import PushSettings
 from probefield_sdk import SurfaceMaps, unit
 
@@ -26,7 +28,8 @@ def horizontal_normals(normals: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 class SideFaceRule:
-    """Accepts usable, near-vertical faces in a height band that face the camera."""
+    """Accepts usable, near-vertical faces in a height band that face the camera, away
+    from the face's ends."""
 
     def __init__(self, settings: PushSettings) -> None:
         self.max_abs_nz = float(np.sin(np.deg2rad(settings.max_tilt_deg)))
@@ -34,6 +37,8 @@ class SideFaceRule:
         self.max_height = settings.max_height
         self.min_view_cos = settings.min_view_cos
         self.standoff = settings.standoff
+        self.edge_margin = settings.edge_margin
+        self.max_normal_turn_deg = settings.max_normal_turn_deg
 
     def __call__(self, maps: SurfaceMaps) -> NDArray[np.bool_]:
         points = np.nan_to_num(maps.points)
@@ -51,6 +56,8 @@ class SideFaceRule:
         # explicit so a tilted approach cannot silently put the waiting tool into the table.
         standoff_points = points + self.standoff * horizontal_normals(normals)
         clears_table = standoff_points[..., 2] - maps.table_height >= self.min_height
-        return (
+        candidates = (
             maps.usable() & finite & has_normal & upright_face & in_band & facing & clears_table
         )
+        return face_continues(maps, candidates, finite & has_normal & upright_face,
+                              self.edge_margin, self.max_normal_turn_deg)

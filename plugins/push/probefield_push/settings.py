@@ -99,6 +99,19 @@ class PushSettings(BaseModel):
         "faces seen edge-on have unreliable normals and unobserved space in front.",
     )
 
+    edge_margin: float = Field(
+        0.02, ge=0.0, le=0.1,
+        description="Distance (m) the face must go on past the contact on both sides: the "
+        "tip must not slip off the end, and a field renders a box's corner rounded, so its "
+        "normal turns over the last centimetre or two. 0 turns the check off.",
+    )
+    max_normal_turn_deg: float = Field(
+        15.0, gt=0.0, lt=90.0,
+        description="Largest angle (deg) between the contact's horizontal normal and the mean "
+        "of its face's within `edge_margin`; a larger one is a corner the push would cross "
+        "at a slant.",
+    )
+
     @model_validator(mode="after")
     def _consistent(self) -> PushSettings:
         if not self.contact_force < self.max_force:
