@@ -322,7 +322,8 @@ class Experimenter:
             return render_view_maps(self.trainer.field, view, s.width, self.scene.table.height,
                                     self.table_classes, measured, s.coverage_m,
                                     self._categorical_coverage(), table=self.table,
-                                    refine_iterations=s.refine_iterations)
+                                    refine_iterations=s.refine_iterations,
+                                    coverage_surfaces=s.coverage_surfaces)
 
     def _categorical_coverage(self) -> float:
         """The coverage weight for the next interaction (`categorical_coverage_end`)."""

@@ -83,6 +83,11 @@ class SelectionConfig(_Model):
         None, ge=0.0, le=1.0, description="If set, the categorical coverage weight falls "
         "linearly from categorical_coverage at the first interaction to this at the last: "
         "explore every object first, then refine the boundaries; None: constant.")
+    coverage_surfaces: bool = Field(True, description="Categorical heads: count the coverage "
+                                    "term only on surfaces (bounded by the capture's depth "
+                                    "steps) that hold no measurement yet, so one reading "
+                                    "settles a surface and the rest go where the map is "
+                                    "unsure (beyond the paper); false: by distance alone.")
     refine_iterations: int = Field(150, ge=0, le=2000, description="Categorical maps: "
                                    "average the class probabilities with their neighbours "
                                    "this many times (at 160 px), never across a depth step "

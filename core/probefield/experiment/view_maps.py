@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from probefield.experiment.edge_aware_map import diffuse_within, surface_breaks
 from probefield.experiment.frame_cache import FrameCache
+from probefield.experiment.read_regions import unread_surfaces
 from probefield.experiment.table_model import TableModel
 from probefield.experiment.views import LoopView
 from probefield.field.geometry import surface_maps
@@ -61,7 +62,8 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
                      coverage_m: float = COVERAGE_M,
                      categorical_coverage: float = 0.0,
                      table: TableModel | None = None,
-                     refine_iterations: int = 0) -> ViewMaps:
+                     refine_iterations: int = 0,
+                     coverage_surfaces: bool = False) -> ViewMaps:
     """Render `view` at about `width` px, guided by its measured depth.
 
     `refine_iterations` > 0 sharpens categorical maps at the breaks the view's capture
@@ -74,7 +76,9 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
 
     `measured` holds, per head, the 3D points measured so far (N, 3); see `coverage`,
     which a continuous head's score always includes and a categorical head's with the
-    weight `categorical_coverage` (0: off, the paper's pure entropy).
+    weight `categorical_coverage` (0: off, the paper's pure entropy). With
+    `coverage_surfaces` a categorical head's coverage counts only on surfaces (bounded by
+    the capture's depth steps) that hold no measurement yet (`read_regions`).
     """
     intr = view.small_intrinsics(width)
     height_px, width_px = view.small_shape(width)
@@ -86,9 +90,9 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
     out = ViewMaps(view, rendered, surface, view.small(view.frame.rgb, width), depth)
     if table is not None:
         verdict = table.frame_masks(view.frame, view.step(width))
-        plane, off = verdict.table, verdict.off_table
+        plane, off, capture_table = verdict.table, verdict.off_table, verdict.table
     else:
-        plane, off = table_plane(heights, surface.normals), None
+        plane, off, capture_table = table_plane(heights, surface.normals), None, None
     breaks, iterations = None, 0
     if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
         breaks = view_breaks(view.frame, view.step(width))
@@ -99,6 +103,8 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
         weight = 1.0 if spec.kind == "continuous" else categorical_coverage
         if measured is not None and weight > 0:
             far = weight * coverage(surface.points, measured.get(name), coverage_m)
+            if coverage_surfaces and spec.kind == "categorical":
+                far = far * unread_surfaces(view, width, measured.get(name), capture_table)
             out.heads[name].score = np.where(rendered.valid,
                                              np.maximum(out.heads[name].score, far), 0.0)
     return out
