@@ -66,19 +66,7 @@ def test_a_reading_settles_its_surface_only() -> None:
                            _table())
     assert not both[10:90, 5:EDGE_COLUMN - 4].any()
     assert not both[10:90, EDGE_COLUMN + 4:W - 5].any()
-    assert not both[10:90, EDGE_COLUMN - 1:EDGE_COLUMN + 1].any()  # their outlines too
-
-
-def test_the_outline_of_a_settled_surface_is_settled_and_a_lone_step_is_not() -> None:
-    view = _view()
-    surfaces = depth_surfaces(view, W, _table())
-    unread = unread_surfaces(view, W, np.array([_point(view, 50, 30)]), _table())
-    step = surfaces == 0
-    step[TABLE_ROWS - 3:] = False  # the table's edge
-    near_left = step.copy()
-    near_left[:, EDGE_COLUMN - 1:] = False
-    assert near_left[10:90].any() and not unread[near_left].any()
-    assert unread[10:90, EDGE_COLUMN + 3:W - 5].all()
+    assert both[10:90, EDGE_COLUMN].all()  # the step itself is left to the distance term
 
 
 def test_a_reading_on_the_step_settles_the_surface_around_it() -> None:

@@ -53,28 +53,12 @@ def test_with_count_failed_off_the_run_goes_on_until_enough_succeed(tmp_path, mo
     assert metrics["successes"] == 2 and metrics["interactions"] == 3
 
 
-def _most_seen_object(backend) -> str:
-    """The object the camera, where the arm is now, sees most of."""
-    from probefield.sim.ground_truth import pixel_owners
-
-    world = backend.world
-    owners = pixel_owners(backend.capture().segmentation, world.geom_owner)
-    seen = [int((owners == index).sum()) for index in range(len(world.scene.objects))]
-    assert max(seen) > 0, "no object in view"
-    return world.scene.objects[int(np.argmax(seen))].name
-
-
 def _knock_over(backend, name: str) -> None:
-    """Slide an object 12 cm away from the robot, as if the arm had shoved it (sim state
-    only: a loose object's free joint, or the placement of one fixed to the world)."""
+    """Slide an object 12 cm away from the robot, as if the arm had shoved it (sim state only)."""
     model, data = backend.model, backend.data
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
-    joint = model.body_jntadr[body]
-    if joint >= 0 and model.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE:
-        address = model.jnt_qposadr[joint]
-        data.qpos[address : address + 3] += [0.12, 0.0, 0.0]
-    else:
-        model.body_pos[body] += [0.12, 0.0, 0.0]
+    address = model.jnt_qposadr[model.body_jntadr[body]]
+    data.qpos[address : address + 3] += [0.12, 0.0, 0.0]
     mujoco.mj_forward(model, data)
 
 
@@ -89,8 +73,8 @@ def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
         return backends[-1]
 
     def on_event(event):
-        if event.index == 1:  # back at the interaction view: shove what it shows most of
-            _knock_over(backends[0], _most_seen_object(backends[0]))
+        if event.index == 1:
+            _knock_over(backends[0], "rigid-box")
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(session_module.RunSession, "_backend", keep)

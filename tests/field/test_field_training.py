@@ -212,34 +212,6 @@ def test_background_training_runs_while_labels_arrive(views):
     assert "label_rigidity" in trainer.last_metrics
 
 
-def test_background_training_keeps_to_a_budget_that_grows_with_a_clock(views):
-    """As the simulator's clock counts it: the steps are what the clock allows, however
-    fast the machine; a budget the thread has not reached is left to the caller."""
-    import time
-
-    frames, _, _ = views
-    trainer = make_trainer(frames)
-    clock = {"steps": 3}
-
-    def reaches(steps: int) -> bool:
-        deadline = time.monotonic() + 60.0
-        while trainer.iteration < steps and time.monotonic() < deadline:
-            time.sleep(0.01)
-        return trainer.iteration == steps
-
-    trainer.start_background(lambda: clock["steps"])
-    try:
-        assert reaches(3)
-        time.sleep(0.5)
-        assert trainer.iteration == 3  # waiting for the clock, not training ahead
-        clock["steps"] = 5
-        assert reaches(5)
-    finally:
-        done = trainer.stop_background()
-    assert done == 5 and trainer.iteration == 5
-    assert trainer.stop_background() == 0  # nothing was running
-
-
 def test_several_heads_train_and_render_together(views):
     frames, truth, owner = views
     heads = [HeadSpec("rigidity", "categorical", CLASSES),

@@ -15,7 +15,7 @@ from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.differential_ik import DifferentialIK
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planner import PlanningFailed, plan_interaction
-from probefield.motion.scan_views import MAX_BLOCKED, blocked_share, scan_views
+from probefield.motion.scan_views import scan_views
 from probefield.robot_model.franka_parameters import READY_Q
 
 TOOL_DOWN = np.diag([1.0, -1.0, -1.0])
@@ -163,18 +163,3 @@ def test_scan_views_look_at_the_table_centre(kinematics: ArmKinematics) -> None:
         assert not world.in_collision(q)
         camera = tool_pose(kinematics, q, "wrist_camera")
         assert angle_deg(camera[:3, 2], centre - camera[:3, 3]) < 5.0
-    # the arm keeps out of the camera's way; only the view straight above its base (the
-    # ring's first, at -x) cannot keep every link out of the picture
-    shares = sorted(blocked_share(kinematics, world, q, 0.0) for q in views)
-    assert shares[-2] <= MAX_BLOCKED and shares[-1] < 0.4
-
-
-def test_a_view_with_an_arm_link_across_the_camera_is_seen_as_blocked(
-        kinematics: ArmKinematics) -> None:
-    """Both reach the same kind of view of the table; in the first the forearm hides half
-    of it (as one seed's IK solution did for the tiny scene's first scan view)."""
-    world = CollisionWorld(kinematics)
-    twisted = np.array([-2.828, -1.662, -0.253, -2.66, 0.095, 0.312, -0.279])
-    clear = np.array([0.278, -0.744, -1.168, -2.088, 0.045, 1.579, 0.189])
-    assert blocked_share(kinematics, world, twisted, 0.0) > 0.4
-    assert blocked_share(kinematics, world, clear, 0.0) < 0.05

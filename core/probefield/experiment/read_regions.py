@@ -12,10 +12,8 @@ Only depth steps (and the table, which is never read) bound a surface here: a co
 inside one object (stripes, a label) does not make a new surface to read. A step between
 two sheets of cloth is a few millimetres, so its line in the image has gaps; the steps
 are widened by a pixel to close them. Only a surface of at least `MIN_SURFACE` of the map
-is settled by a reading, with the step pixels within `NEAR_PX` of it (its outline: left
-out, a large object's rim would keep asking far from its one reading); fragments
-(surfaces seen at a grazing angle break up into them) and other steps keep the coverage
-term by distance.
+is settled by a reading; fragments (surfaces seen at a grazing angle break up into them)
+and the step pixels keep the coverage term by distance.
 """
 
 from __future__ import annotations
@@ -30,7 +28,7 @@ from probefield.experiment.views import LoopView, visible_pixel
 
 _SURFACES: FrameCache[NDArray[np.int32]] = FrameCache()
 #: A reading chosen on a step pixel reads the surface most of its neighbours within this
-#: many map pixels lie on; the steps this close to a settled surface are settled with it.
+#: many map pixels lie on.
 NEAR_PX = 2
 #: Smallest surface (fraction of the map's pixels) a reading settles; the
 #: smallest object of the built-in scenes covers about three times as much at 160 px.
@@ -62,8 +60,8 @@ def depth_surfaces(view: LoopView, width: int,
 
 def unread_surfaces(view: LoopView, width: int, measured: NDArray | None,
                     table: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
-    """Map pixels neither on nor at the outline of a surface that holds one of the
-    `measured` points (N, 3) visible in this view."""
+    """Map pixels not on a surface that holds one of the `measured` points (N, 3) visible
+    in this view."""
     surfaces = depth_surfaces(view, width, table)
     step = view.step(width)
     read = set()
@@ -73,11 +71,7 @@ def unread_surfaces(view: LoopView, width: int, measured: NDArray | None,
             continue
         read.add(surface_at(surfaces, int(pixel[1] // step), int(pixel[0] // step)))
     read.discard(0)
-    settled = np.isin(surfaces, list(read))
-    # the (widened) steps around a settled surface are its outline, not a new surface
-    size = 2 * NEAR_PX + 1
-    around = cv2.dilate(settled.astype(np.uint8), np.ones((size, size), np.uint8)) > 0
-    return ~(settled | (around & (surfaces == 0)))
+    return ~np.isin(surfaces, list(read)) | (surfaces == 0)
 
 
 def surface_at(surfaces: NDArray[np.int32], row: int, col: int) -> int:

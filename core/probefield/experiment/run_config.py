@@ -47,11 +47,8 @@ class TrainingConfig(_Model):
                                            "per_interaction_s, re-fits) into this many "
                                            "optimiser steps per second, so a run trains the "
                                            "same whatever else loads the machine (the bench "
-                                           "sets it); None: wall-clock seconds. In the "
-                                           "simulator the training while the robot moves "
-                                           "is counted too, at this rate per simulated "
-                                           "second of the motion; on a real arm it stays "
-                                           "time-bound.")
+                                           "sets it); None: wall-clock seconds. Training "
+                                           "while the robot moves stays time-bound.")
     table_confidence: float = Field(0.3, gt=0.0, le=1.0, description="Weight of the automatic "
                                     "table label, below one so it cannot outvote measurements.")
     keep_labels_after_change: bool = Field(True, description="After a scene-changing "

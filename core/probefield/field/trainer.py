@@ -10,7 +10,6 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -318,37 +317,21 @@ class FieldTrainer:
             done += 1
         return done
 
-    def start_background(self, limit: Callable[[], int] | None = None) -> None:
-        """Keep training in a thread (while the robot moves) until `stop_background()`.
-
-        With `limit`, the thread waits whenever it has run `limit()` steps: a budget that
-        grows with a clock (the simulator's), so how much it trains does not depend on how
-        fast this machine is or what else runs on it; the caller makes up any shortfall.
-        """
+    def start_background(self) -> None:
+        """Keep training in a thread (while the robot moves) until `stop_background()`."""
         if self._thread is not None:
             return
         self._stop.clear()
-        self._background_steps = 0
 
         def run() -> None:
             while not self._stop.is_set():
-                if limit is not None and self._background_steps >= limit():
-                    self._stop.wait(0.002)
-                    continue
                 self.step()
-                self._background_steps += 1
 
         self._thread = threading.Thread(target=run, name="field-trainer", daemon=True)
         self._thread.start()
 
-    _background_steps = 0
-
-    def stop_background(self) -> int:
-        """Stop the training thread; the steps it ran since `start_background()` (0 when
-        none was running)."""
-        if self._thread is None:
-            return 0
-        self._stop.set()
-        self._thread.join()
-        self._thread = None
-        return self._background_steps
+    def stop_background(self) -> None:
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join()
+            self._thread = None

@@ -140,9 +140,6 @@ class ArmKinematics:
         self._numpy_tree = _NumpyTree.from_chain(self.chain)
         self._serial: dict[str, pk.SerialChain] = {}
         self._solvers: dict[str, pk.PseudoInverseIK] = {}
-        # the restarts draw from their own stream: the field trains in a thread while the
-        # arm moves, and sharing torch's global one would make both depend on the timing
-        self._restarts = torch.Generator().manual_seed(0)
 
     @property
     def dof(self) -> int:
@@ -206,10 +203,6 @@ class ArmKinematics:
             log.debug("built IK solver for tool %s", tool)
         return self._solvers[tool]
 
-    def seed_restarts(self, seed: int) -> None:
-        """Restart the stream the IK's random restarts are drawn from."""
-        self._restarts.manual_seed(seed)
-
     def _initial_configs(self, n: int, seeds: Tensor | None) -> Float[Tensor, "n retries dof"]:
         """Random restarts inside the limits; with seeds, the seed and jittered copies first.
 
@@ -220,12 +213,11 @@ class ArmKinematics:
         retries = self.ik_settings.num_retries
         span = self.upper - self.lower
         configs = self.lower + torch.rand(n, retries, self.dof, dtype=self.dtype,
-                                          generator=self._restarts).to(self.device) * span
+                                          device=self.device) * span
         if seeds is not None:
             seeds = self.as_tensor(seeds).expand(n, -1)
             n_seeded = max(1, retries // 2)
-            noise = torch.randn(n, n_seeded, self.dof, dtype=self.dtype,
-                                generator=self._restarts).to(self.device)
+            noise = torch.randn(n, n_seeded, self.dof, dtype=self.dtype, device=self.device)
             noise[:, 0] = 0.0
             jittered = seeds.unsqueeze(1) + self.ik_settings.seed_noise_rad * noise
             configs[:, :n_seeded] = torch.clamp(jittered, self.lower, self.upper)

@@ -48,11 +48,9 @@ class PokeSettings(BaseModel):
         20.0, ge=0.0, lt=90.0, description="Largest angle (deg) of a pokeable normal from up."
     )
     min_height: float = Field(
-        0.01, ge=0.0,
+        0.005, ge=0.0,
         description="Height (m) above the table a point needs to be poked; the table itself "
-        "is labelled by the host, and the field renders the foot of an object's side as a "
-        "slope over its bottom centimetre, where a press meets the table or the object's "
-        "edge (a loose box there slid away and read soft).",
+        "is labelled by the host.",
     )
     contact_force: float = Field(
         0.3, gt=0.0,
