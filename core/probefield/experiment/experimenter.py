@@ -27,7 +27,6 @@ from typing import Any
 import numpy as np
 import torch
 
-from probefield.experiment import images
 from probefield.experiment.active_mode import (
     ActiveMode,
     RunRefused,
@@ -42,22 +41,21 @@ from probefield.experiment.label_placement import (
     replay_labels,
 )
 from probefield.experiment.mesh_box import mesh_box
-from probefield.experiment.metrics import interactions_to
 from probefield.experiment.record import RunRecord
 from probefield.experiment.run_config import RunConfig
+from probefield.experiment.run_outputs import ImageStrips, alias, run_metrics, write_meshes
 from probefield.experiment.scan import capture_view, planning_models, scan, self_filtered
 from probefield.experiment.scoring import (
     mean_uncertainty,
     score_heldout,
     score_view,
-    truth_for_head,
 )
 from probefield.experiment.table_model import TableModel
 from probefield.experiment.view_maps import ViewMaps, render_view_maps, scheduled_weight
 from probefield.experiment.views import LoopView, visible_pixel
 from probefield.feasibility.mask import QueryMask
 from probefield.field.config import preset
-from probefield.field.geometry import colour_mesh, extract_mesh, save_mesh_ply
+from probefield.field.geometry import extract_mesh
 from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.planned_robot import PlannedRobot
@@ -122,7 +120,7 @@ class Experimenter:
         self.rescans = 0
         self.curve: list[dict[str, Any]] = []
         self.entries: list[dict[str, Any]] = []
-        self.thumbnails: list[np.ndarray] = []
+        self.strips = ImageStrips(record, scene, config.selection.width)
         self.previous_wall_s = 0.0
         self.status = "running"
         self._check_setup()
@@ -611,15 +609,8 @@ class Experimenter:
             return point, None
         maps = self._render(view)
         scores = score_view(maps, self.scene, self.trainer.heads, self.config.selection.width)
-        self._alias(point, scores)
+        alias(point, scores)
         return point, maps
-
-    def _alias(self, point: dict[str, Any], scores: dict[str, dict[str, float]]) -> None:
-        """Per-head metrics as 'head.metric', the first head's also under the plain name."""
-        for head, values in scores.items():
-            for key, value in values.items():
-                point[f"{head}.{key}"] = value
-                point.setdefault(key, value)
 
     def _save_checkpoint(self) -> None:
         with self.trainer.lock:
@@ -629,8 +620,7 @@ class Experimenter:
         self.record.save_checkpoint(state)
 
     def _metrics(self) -> dict[str, Any]:
-        last = self.curve[-1] if self.curve else {}
-        out: dict[str, Any] = {
+        run = {
             "status": self.status, "scene": self.scene.name, "modes": self.config.modes,
             "strategy": self.config.strategy, "preset": self.config.preset,
             "seed": self.config.seed, "interactions": len(self.entries),
@@ -639,39 +629,20 @@ class Experimenter:
             "wall_s": self.previous_wall_s + time.perf_counter() - self._start,
             "phase_s": dict(self.phase_s),
         }
-        for key in ("miou", "false_confidence", "l1", "relative_error"):
-            if key in last:
-                out[key] = last[key]
-        out["heads"] = {h: {k.split(".", 1)[1]: v for k, v in last.items()
-                            if k.startswith(f"{h}.")} for h in self.trainer.heads}
-        out["noi_0.9"] = {h: interactions_to(self.curve, f"{h}.miou", 0.9)
-                          for h, s in self.trainer.heads.items() if s.kind == "categorical"}
-        if getattr(self, "heldout", None):
-            out["heldout"] = self.heldout
-        out["curve"] = self.curve
-        return out
+        return run_metrics(run, self.curve, self.trainer.heads, self.heldout)
 
     def _write_metrics(self) -> None:
         self.record.write_metrics(self._metrics())
 
     def _write_images(self, index: int, mode: ActiveMode, maps: ViewMaps,
                       pixel: tuple[int, int] | None, name: str | None = None,
-                      rendered: ViewMaps | None = None) -> None:
+                      rendered: ViewMaps | None = None) -> np.ndarray:
         """The strip of `maps` (as chosen on) with the prediction after the interaction:
         `rendered`, that view rendered after training, or a render now."""
-        fresh = rendered if rendered is not None else self._render(maps.view)
-        head = mode.head
-        truth = None
-        if maps.view.truth is not None:
-            truth = truth_for_head(self.scene, head, maps.view.truth,
-                                   maps.view.step(self.config.selection.width))
-        strip = images.interaction_strip(
-            maps.rgb, pixel, maps.heads[head.name].score, fresh.heads[head.name].prediction,
-            truth, categorical=head.kind == "categorical", low=head.minimum, high=head.maximum,
-            caption=f"#{index} {mode.id}" if name is None else name)
-        self.record.write_png(f"images/{name or f'{index:04d}'}.png", strip)
-        panel_w = strip.shape[1] // 5
-        self.thumbnails.append(strip[:, 2 * panel_w : 3 * panel_w])
+        after = rendered if rendered is not None else self._render(maps.view)
+        return self.strips.write(name or f"{index:04d}",
+                                 f"#{index} {mode.id}" if name is None else name,
+                                 mode.head, maps, after, pixel)
 
     def _finish(self) -> None:
         """Held-out scores, meshes, montage and the final metrics (also after Ctrl-C)."""
@@ -691,12 +662,8 @@ class Experimenter:
             if self.config.images:
                 mode = self.modes[0]
                 maps = self._render_query_views()[0]
-                self._write_images(len(self.entries), mode, maps, None, name="final")
-                final = self.record.root / "images" / "final.png"
-                import cv2
-
-                strip = cv2.imread(str(final))[..., ::-1]
-                self.record.write_png("montage.png", images.montage(strip, self.thumbnails[:-1]))
+                final = self._write_images(len(self.entries), mode, maps, None, name="final")
+                self.strips.write_montage(final)
         except KeyboardInterrupt:
             log.warning("interrupted while writing the final files; metrics.json is kept")
         self._write_metrics()
@@ -705,12 +672,8 @@ class Experimenter:
 
     def _write_meshes(self) -> None:
         mesh = self._extract_mesh(above_table=False)
-        if mesh is None:
-            return
-        save_mesh_ply(colour_mesh(mesh, self.trainer.field), self.record.root / "mesh.ply")
-        for head in self.trainer.heads:
-            save_mesh_ply(colour_mesh(mesh, self.trainer.field, head),
-                          self.record.root / f"mesh_{head}.ply")
+        if mesh is not None:
+            write_meshes(self.record, mesh, self.trainer.field, self.trainer.heads)
 
 
 class _PhaseTimer:
