@@ -71,7 +71,7 @@ def unread_surfaces(view: LoopView, width: int, measured: NDArray | None,
             continue
         read.add(surface_at(surfaces, int(pixel[1] // step), int(pixel[0] // step)))
     read.discard(0)
-    return ~np.isin(surfaces, list(read)) | (surfaces == 0)
+    return ~np.isin(surfaces, list(read))
 
 
 def surface_at(surfaces: NDArray[np.int32], row: int, col: int) -> int:

@@ -90,9 +90,9 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
     out = ViewMaps(view, rendered, surface, view.small(view.frame.rgb, width), depth)
     if table is not None:
         verdict = table.frame_masks(view.frame, view.step(width))
-        plane, off, capture_table = verdict.table, verdict.off_table, verdict.table
+        plane, off = verdict.table, verdict.off_table
     else:
-        plane, off, capture_table = table_plane(heights, surface.normals), None, None
+        plane, off = table_plane(heights, surface.normals), None
     breaks, iterations = None, 0
     if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
         breaks = view_breaks(view.frame, view.step(width))
@@ -104,7 +104,9 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
         if measured is not None and weight > 0:
             far = weight * coverage(surface.points, measured.get(name), coverage_m)
             if coverage_surfaces and spec.kind == "categorical":
-                far = far * unread_surfaces(view, width, measured.get(name), capture_table)
+                # the table model's mask is the capture's; the rendered plane changes per render
+                far = far * unread_surfaces(view, width, measured.get(name),
+                                            plane if table is not None else None)
             out.heads[name].score = np.where(rendered.valid,
                                              np.maximum(out.heads[name].score, far), 0.0)
     return out

@@ -39,24 +39,18 @@ def pixel_pitch(maps: SurfaceMaps) -> float:
     points = np.asarray(maps.points, dtype=float)
     valid = np.asarray(maps.valid, dtype=bool) & np.all(np.isfinite(points), axis=-1)
     steps = []
-    for axis in (0, 1):
+    for axis, both in ((0, valid[1:] & valid[:-1]), (1, valid[:, 1:] & valid[:, :-1])):
         gap = np.linalg.norm(np.diff(points, axis=axis), axis=-1)
-        both = _both_valid(valid, axis)
         steps.append(gap[both & (gap > 0)])
     values = np.concatenate(steps)
     return float(np.percentile(values, 10)) if values.size else math.inf
-
-
-def _both_valid(valid: NDArray[np.bool_], axis: int) -> NDArray[np.bool_]:
-    if axis == 0:
-        return valid[1:] & valid[:-1]
-    return valid[:, 1:] & valid[:, :-1]
 
 
 def face_continues(
     maps: SurfaceMaps,
     candidates: NDArray[np.bool_],
     upright: NDArray[np.bool_],
+    horizontal: NDArray[np.float64],
     margin: float,
     max_turn_deg: float,
 ) -> NDArray[np.bool_]:
@@ -64,6 +58,7 @@ def face_continues(
 
     `upright` marks the pixels that can belong to a side face at all (near-vertical
     normals); the table and tops around a face are ignored, not counted against it.
+    `horizontal` holds the unit horizontal normals (H, W, 3) the push would follow.
     """
     out = np.zeros(maps.shape, dtype=bool)
     rows, cols = np.nonzero(candidates)
@@ -71,9 +66,7 @@ def face_continues(
         out[rows, cols] = True
         return out
     points = np.nan_to_num(np.asarray(maps.points, dtype=float))
-    flat = np.asarray(maps.normals, dtype=float).copy()
-    flat[..., 2] = 0.0
-    flat = unit(np.nan_to_num(flat))
+    flat = np.asarray(horizontal, dtype=float)
     usable = np.asarray(maps.valid, dtype=bool) & np.asarray(upright, dtype=bool)
     pitch = pixel_pitch(maps)
     here = points[rows, cols]
@@ -83,7 +76,8 @@ def face_continues(
     height, width = maps.shape
 
     def neighbours(window: int):
-        """(offset, their normals, on an upright pixel, on the same face) per image shift."""
+        """(shift, offset, their normals, on an upright pixel, on the same face) per image
+        shift (dr, dc)."""
         for dr in range(-window, window + 1):
             r = rows + dr
             inside_r = (r >= 0) & (r < height)
@@ -95,23 +89,20 @@ def face_continues(
                 their = flat[r, c]
                 near = inside & usable[r, c]
                 same = near & (np.sum(their * normal, axis=-1) >= same_face_cos)
-                yield points[r, c] - here, their, near, same
+                yield (dr, dc), points[r, c] - here, their, near, same
 
     # the face's pixel spacing here: the nearer neighbour along each image axis, so a
     # neighbour across a depth jump on one side does not count
-    gaps = {}
-    for (dr, dc), (offset, _, _, same) in zip(
-            [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1)], neighbours(1), strict=True):
-        if (dr == 0) != (dc == 0):
-            gaps[dr, dc] = np.where(same, np.linalg.norm(offset, axis=-1), np.inf)
+    gaps = {shift: np.where(same, np.linalg.norm(offset, axis=-1), np.inf)
+            for shift, offset, _, _, same in neighbours(1) if (shift[0] == 0) != (shift[1] == 0)}
     cell = np.maximum(np.minimum(gaps[-1, 0], gaps[1, 0]), np.minimum(gaps[0, -1], gaps[0, 1]))
     cell = np.minimum(cell, 0.5 * margin)
     radius = margin + cell
-    window = int(min(MAX_WINDOW_PX, math.ceil(float(radius.max()) / pitch))) if pitch > 0 else 1
+    window = max(1, min(MAX_WINDOW_PX, math.ceil(float(radius.max()) / pitch)))
     normal_sum = np.zeros((rows.size, 3))
     ahead = np.zeros(rows.size)
     behind = np.zeros(rows.size)
-    for offset, their, near, same in neighbours(max(window, 1)):
+    for _, offset, their, near, same in neighbours(window):
         within = np.linalg.norm(offset, axis=-1) <= radius
         normal_sum += np.where((near & within)[:, None], their, 0.0)
         along = np.where(same & within, np.sum(offset * tangent, axis=-1), 0.0)

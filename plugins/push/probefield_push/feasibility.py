@@ -54,10 +54,11 @@ class SideFaceRule:
         facing = np.sum(unit(normals) * to_camera, axis=-1) > self.min_view_cos
         # The approach is horizontal, so this equals the contact height today; it is kept
         # explicit so a tilted approach cannot silently put the waiting tool into the table.
-        standoff_points = points + self.standoff * horizontal_normals(normals)
+        horizontal = horizontal_normals(normals)
+        standoff_points = points + self.standoff * horizontal
         clears_table = standoff_points[..., 2] - maps.table_height >= self.min_height
         candidates = (
             maps.usable() & finite & has_normal & upright_face & in_band & facing & clears_table
         )
-        return face_continues(maps, candidates, finite & has_normal & upright_face,
+        return face_continues(maps, candidates, finite & has_normal & upright_face, horizontal,
                               self.edge_margin, self.max_normal_turn_deg)
