@@ -114,3 +114,45 @@ def test_a_step_budget_trains_the_same_number_of_steps_whatever_the_load(tmp_pat
     expected = rate * (SMALL["scan.geometry_s"] + 2 * SMALL["training.per_interaction_s"])
     checkpoint = RunRecord.open(tmp_path / "run").load_checkpoint()
     assert checkpoint["iteration"] == expected
+
+
+def test_a_second_run_of_the_seed_gives_the_same_record_under_load(small_record, tmp_path,
+                                                                   monkeypatch):
+    """With step budgets the simulator counts the training while the arm moves by its own
+    clock, so another job beside the run (here a thread holding the interpreter) changes
+    nothing: the bench can judge a change on one run."""
+    import threading
+
+    from small_runs import small_run
+
+    _, first = small_record
+    monkeypatch.setenv("PROBEFIELD_CONFIG_DIR", str(tmp_path / "config"))
+    stop = threading.Event()
+
+    def load() -> None:
+        while not stop.is_set():
+            sum(i * i for i in range(20_000))
+
+    hog = threading.Thread(target=load, daemon=True)
+    hog.start()
+    try:
+        small_run(tmp_path / "again")
+    finally:
+        stop.set()
+        hog.join()
+
+    def lines(root):
+        return [{k: e[k] for k in ("pixel", "label", "metrics", "labelled_keyframes")}
+                for e in map(json.loads, (root / "interactions.jsonl").read_text().splitlines())]
+
+    def timeless(entries):
+        for e in entries:
+            e["metrics"] = {k: v for k, v in e["metrics"].items() if k != "wall_s"}
+        return entries
+
+    assert timeless(lines(tmp_path / "again")) == timeless(lines(first))
+    a = RunRecord.open(first).load_checkpoint()
+    b = RunRecord.open(tmp_path / "again").load_checkpoint()
+    assert a["iteration"] == b["iteration"]
+    for key, value in a["field"].items():
+        assert torch.equal(value, b["field"][key]), key

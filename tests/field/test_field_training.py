@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 import torch
@@ -227,3 +229,30 @@ def test_several_heads_train_and_render_together(views):
     assert view.probabilities["rigidity"].shape[-1] == 3
     assert view.values["temperature_c"].shape == view.depth.shape
     assert view.depth_variance.shape == view.depth.shape and (view.depth_variance >= 0).all()
+
+
+def test_training_draws_from_its_own_stream_not_torch_global_one(views):
+    """The IK's restarts share torch's global stream while the field trains in a thread;
+    a trainer drawing from it would train differently with every timing."""
+    frames, _, _ = views
+    quiet, busy = make_trainer(frames[:1]), make_trainer(frames[:1])
+    for _ in range(3):
+        quiet.step()
+        torch.rand(1000)  # what another thread might draw in between
+        busy.step()
+    for a, b in zip(quiet.field.parameters(), busy.field.parameters(), strict=True):
+        assert torch.equal(a, b)
+
+
+def test_background_training_waits_at_its_budget_and_says_how_far_it_got(views):
+    frames, _, _ = views
+    trainer = make_trainer(frames[:1])
+    before = trainer.iteration
+    trainer.start_background(lambda: 4)
+    deadline = time.monotonic() + 60
+    while trainer.iteration < before + 4 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.3)  # room for a fifth step, which must not come
+    assert trainer.stop_background() == 4
+    assert trainer.iteration == before + 4
+    assert trainer.stop_background() == 0  # nothing running any more

@@ -383,8 +383,9 @@ class Experimenter:
         timings: dict[str, float] = {"select_s": select_s}
         trace, label, failure = None, None, None
         started = time.perf_counter()
+        budget = self._motion_budget()
         if c.training.background:
-            self.trainer.start_background()
+            self.trainer.start_background(budget)
         try:
             trace = mode.parts.primitive.execute(self.robot, target, mode.parts.sensor)
             label = mode.parts.converter.convert(trace)
@@ -394,9 +395,15 @@ class Experimenter:
         except ValueError as exc:
             failure = ("invalid_label", str(exc))
         finally:
-            self.trainer.stop_background()
+            done = self.trainer.stop_background()
         timings["act_s"] = time.perf_counter() - started
         self.phase_s["act"] += timings["act_s"]
+        if c.training.background and budget is not None:
+            owed = budget()
+            log.debug("training while the arm moved: %d of %d steps", done, owed)
+            if owed > done:
+                with self._timed("train"):
+                    self.trainer.train(iterations=owed - done)
 
         t0 = time.perf_counter()
         try:
@@ -474,6 +481,19 @@ class Experimenter:
             label.confidence if label is not None and failure is None else None,
             {k: v for k, v in point.items() if k != "interactions"}, uncertainty, timings))
         return entry
+
+    def _motion_budget(self) -> Callable[[], int] | None:
+        """With `training.steps_per_second` on a simulator, the steps the training while
+        the arm moves is worth so far: `motion_steps_per_second` per simulated second since
+        now. Counted by the simulator's clock, not the wall's, it comes out the same on a
+        loaded machine (`probefield bench --workers 2`); None: time-bound, as on a real
+        arm."""
+        t = self.config.training
+        clock = getattr(self.backend, "sim_time", None)
+        if t.steps_per_second is None or clock is None:
+            return None
+        rate, start = t.motion_steps_per_second, clock()
+        return lambda: round(rate * (clock() - start))
 
     def _train(self, seconds: float) -> float:
         """Train for a budget given in seconds: wall time, or with

@@ -47,8 +47,18 @@ class TrainingConfig(_Model):
                                            "per_interaction_s, re-fits) into this many "
                                            "optimiser steps per second, so a run trains the "
                                            "same whatever else loads the machine (the bench "
-                                           "sets it); None: wall-clock seconds. Training "
-                                           "while the robot moves stays time-bound.")
+                                           "sets it); None: wall-clock seconds. In the "
+                                           "simulator the training while the robot moves "
+                                           "is then counted too, at motion_steps_per_second; "
+                                           "on a real arm it stays time-bound.")
+    motion_steps_per_second: float = Field(1.0, ge=0.0, description="With steps_per_second "
+                                           "in the simulator: optimiser steps per simulated "
+                                           "second of the robot's motion that the training "
+                                           "thread runs (it waits when ahead; a shortfall "
+                                           "is trained after the motion). The simulator runs "
+                                           "about 15x faster than real time on a 2-core CPU, "
+                                           "so 1.0 is about what the thread trains in the "
+                                           "wall time of the motion.")
     table_confidence: float = Field(0.3, gt=0.0, le=1.0, description="Weight of the automatic "
                                     "table label, below one so it cannot outvote measurements.")
     keep_labels_after_change: bool = Field(True, description="After a scene-changing "

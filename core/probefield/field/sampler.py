@@ -17,6 +17,7 @@ from probefield.field.config import SamplingConfig
 def depth_guided(
     depth: Float[Tensor, " n"], config: SamplingConfig, *, stratified: int | None = None,
     surface: int | None = None, band: float | None = None, randomise: bool = True,
+    generator: torch.Generator | None = None,
 ) -> Float[Tensor, "n s"]:
     """Sorted sample depths: stratified in [near, far] plus uniform in depth +- band."""
     n = depth.shape[0]
@@ -27,12 +28,12 @@ def depth_guided(
     parts = []
     if k_strat:
         edges = torch.linspace(config.near, config.far, k_strat + 1, device=device)
-        jitter = torch.rand(n, k_strat, device=device) if randomise else torch.full(
-            (n, k_strat), 0.5, device=device)
+        jitter = (torch.rand(n, k_strat, device=device, generator=generator) if randomise
+                  else torch.full((n, k_strat), 0.5, device=device))
         parts.append(edges[:-1] + (edges[1:] - edges[:-1]) * jitter)
     if k_surf:
-        offsets = torch.rand(n, k_surf, device=device) if randomise else torch.linspace(
-            0, 1, k_surf, device=device).expand(n, k_surf)
+        offsets = (torch.rand(n, k_surf, device=device, generator=generator) if randomise
+                   else torch.linspace(0, 1, k_surf, device=device).expand(n, k_surf))
         parts.append(depth[:, None] + (offsets * 2 - 1) * band)
     t = torch.cat(parts, dim=-1).clamp_min(config.near)
     return torch.sort(t, dim=-1).values

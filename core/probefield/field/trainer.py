@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,8 +62,12 @@ class FieldTrainer:
         self.device = resolve_device(config.device)
         if config.threads is not None:
             torch.set_num_threads(config.threads)
-        torch.manual_seed(seed)
+        torch.manual_seed(seed)  # the weights' initialisation
         self.rng = np.random.default_rng(seed)
+        # every draw of training comes from this stream, not torch's global one: the thread
+        # that trains while the arm moves would otherwise interleave with the IK's restarts
+        # by timing, and no two runs of one seed would be alike
+        self.generator = torch.Generator(device=self.device).manual_seed(seed)
         self.field = PropertyField(config, heads).to(self.device)
         self.optimiser = torch.optim.AdamW(
             self.field.parameters(), lr=config.training.lr,
@@ -105,10 +110,12 @@ class FieldTrainer:
         """Share of probed pixels whose depth the map already renders within 10% (iMAP)."""
         k = self.config.keyframes
         v, u = torch.nonzero(depth > 0, as_tuple=True)
-        pick = torch.randint(0, v.numel(), (k.probe_pixels,), device=self.device)
+        pick = torch.randint(0, v.numel(), (k.probe_pixels,), device=self.device,
+                             generator=self.generator)
         v, u = v[pick], u[pick]
         origins, dirs = pixel_rays(u.float(), v.float(), *intrinsics, pose)
-        t = depth_guided(depth[v, u], self.config.sampling, stratified=PROBE_SAMPLES, surface=0)
+        t = depth_guided(depth[v, u], self.config.sampling, stratified=PROBE_SAMPLES, surface=0,
+                         generator=self.generator)
         out = self.field(origins[:, None] + dirs[:, None] * t[..., None], properties=False)
         rendered, _ = render_depth(render_weights(t, out.density), t)
         error = (rendered - depth[v, u]).abs() / depth[v, u]
@@ -189,7 +196,7 @@ class FieldTrainer:
         label_parts: dict[str, list[tuple[Tensor, Tensor, Tensor]]] = {}
         start = 0
         for kf in window:
-            v, u = sample_pixels(kf, per_frame, t.block)
+            v, u = sample_pixels(kf, per_frame, t.block, self.generator)
             n_geom = v.numel()
             if with_labels:
                 lv, lu, by_head = self._label_pixels(kf)
@@ -219,8 +226,10 @@ class FieldTrainer:
         count = 0
         for head, (lu, lv, target, conf) in self._label_tensors(kf).items():
             k = t.pixels_per_label
-            angle = torch.rand(lu.numel(), k, device=self.device) * 2 * np.pi
-            radius = torch.rand(lu.numel(), k, device=self.device) * t.label_radius_px
+            angle = torch.rand(lu.numel(), k, device=self.device,
+                               generator=self.generator) * 2 * np.pi
+            radius = torch.rand(lu.numel(), k, device=self.device,
+                                generator=self.generator) * t.label_radius_px
             u = (lu[:, None] + radius * torch.cos(angle)).long().clamp(0, w - 1).reshape(-1)
             v = (lv[:, None] + radius * torch.sin(angle)).long().clamp(0, h - 1).reshape(-1)
             keep = kf.depth[v, u] > 0
@@ -234,7 +243,8 @@ class FieldTrainer:
             count += n
         n_mask = t.mask_pixels
         for mask in kf.masks:
-            pick = torch.randint(0, mask.mask.shape[0], (n_mask,), device=self.device)
+            pick = torch.randint(0, mask.mask.shape[0], (n_mask,), device=self.device,
+                                 generator=self.generator)
             spec = self.heads[mask.head]
             target = label_targets(spec, [mask.target], self.device).expand(n_mask)
             conf = torch.full((n_mask,), mask.confidence, device=self.device)
@@ -274,7 +284,7 @@ class FieldTrainer:
             window = self.keyframes.window(self.rng)
             with_labels = self._label_step() and any(f.labels or f.masks for f in window)
             batch = self._batch(window, with_labels)
-            t = depth_guided(batch.depth, self.config.sampling)
+            t = depth_guided(batch.depth, self.config.sampling, generator=self.generator)
             points = batch.origins[:, None] + batch.directions[:, None] * t[..., None]
             out = self.field(points, properties=with_labels)
             weights = render_weights(t, out.density)
@@ -317,21 +327,37 @@ class FieldTrainer:
             done += 1
         return done
 
-    def start_background(self) -> None:
-        """Keep training in a thread (while the robot moves) until `stop_background()`."""
+    def start_background(self, limit: Callable[[], int] | None = None) -> None:
+        """Keep training in a thread (while the robot moves) until `stop_background()`.
+
+        With `limit`, the thread waits whenever it has run `limit()` steps: a budget that
+        grows with a clock (the simulator's), so how much it trains does not depend on how
+        fast this machine is or what else runs on it; the caller makes up any shortfall.
+        """
         if self._thread is not None:
             return
         self._stop.clear()
+        self._background_steps = 0
 
         def run() -> None:
             while not self._stop.is_set():
+                if limit is not None and self._background_steps >= limit():
+                    self._stop.wait(0.002)
+                    continue
                 self.step()
+                self._background_steps += 1
 
         self._thread = threading.Thread(target=run, name="field-trainer", daemon=True)
         self._thread.start()
 
-    def stop_background(self) -> None:
-        if self._thread is not None:
-            self._stop.set()
-            self._thread.join()
-            self._thread = None
+    _background_steps = 0
+
+    def stop_background(self) -> int:
+        """Stop the training thread; the steps it ran since `start_background()` (0 when
+        none was running)."""
+        if self._thread is None:
+            return 0
+        self._stop.set()
+        self._thread.join()
+        self._thread = None
+        return self._background_steps

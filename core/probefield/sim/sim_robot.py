@@ -90,6 +90,11 @@ class SimRobot:
         mujoco.mj_step(self.model, self.data)
         self.steps += 1
 
+    def sim_time(self) -> float:
+        """Simulated seconds so far: the clock a run counts its training while the arm
+        moves by (`training.steps_per_second`), so that it does not depend on the load."""
+        return float(self.data.time)
+
     def hold(self, seconds: float) -> None:
         """Keep the arm still while physics runs (objects settle, cameras see a still scene)."""
         zeros = np.zeros(len(self._hold))
