@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from probefield.experiment.edge_aware_map import diffuse_within, surface_breaks
+from probefield.experiment.edge_aware_map import EDGE_DELTA_E, diffuse_within, surface_breaks
 from probefield.robot.rgbd import Intrinsics, RGBDFrame
 
 H, W, STEP = 120, 160, 4
@@ -39,11 +39,12 @@ def test_a_few_millimetre_step_is_a_break_and_noise_on_a_flat_sheet_is_not() -> 
     assert breaks[inside].mean() < 0.01
 
 
-def test_a_colour_edge_is_a_break_where_depth_is_flat() -> None:
+def test_a_colour_edge_is_a_break_where_depth_is_flat_only_when_asked_for() -> None:
     frame = _two_sheets(colour_right=(44, 62, 112))
     frame.depth[:] = 0.5
-    breaks = surface_breaks(frame, STEP)
+    breaks = surface_breaks(frame, STEP, edge_delta_e=EDGE_DELTA_E)
     assert breaks[5:-5, EDGE_COLUMN - 1 : EDGE_COLUMN + 1].any(axis=1).all()
+    assert not surface_breaks(frame, STEP)[5:-5, 5:-5].any()
 
 
 def test_a_strip_the_field_got_wrong_takes_its_regions_class_up_to_the_step() -> None:

@@ -3,11 +3,17 @@
 The field spreads labels by position, at the scale of its encoding (centimetres), so
 where two regions of one colour meet, two sheets of the same cloth, its class boundary
 falls somewhere between the readings. The capture itself shows where the surface breaks:
-a step of a few millimetres in depth, or a colour edge. Averaging the rendered class
-probabilities with their neighbours, a few hundred times, but never across such a break,
-pulls each region's probabilities together up to its visible outline, so a strip the field
-got wrong next to a region it got right takes that region's class. Smooth surfaces with
-no break in depth or colour are only smoothed, not changed in kind.
+a step of a few millimetres in depth. Averaging the rendered class probabilities with
+their neighbours, a few hundred times, but never across such a break, pulls each region's
+probabilities together up to its visible outline, so a strip the field got wrong next to
+a region it got right takes that region's class. Smooth surfaces with no break are only
+smoothed, not changed in kind.
+
+Colour edges are not breaks by default: re-scoring the final fields of 14 bench runs
+(laundry-pile, material-objects, rigidity-mix, the segment baseline), depth steps alone
+scored higher in 12, by 0.01 to 0.03 mIoU (two laundry runs lost 0.002 and 0.006). A
+striped sheet's stripes each became a region of their own, and a stripe without a reading
+kept whatever the cloth beside it was.
 """
 
 from __future__ import annotations
@@ -23,15 +29,16 @@ from probefield.robot.rgbd import RGBDFrame
 #: break. On the laundry pile seen from 0.5 m, 99 % of the pixel pairs inside a sheet
 #: (wrinkles, noise) stay under it, and half of those across a sheet's edge go over it.
 STEP_MM = 3.0
-#: Colour change between neighbouring native pixels (CIE76 delta E, after a 3 px blur)
-#: that is a break.
+#: A colour change between neighbouring native pixels (CIE76 delta E, after a 3 px blur)
+#: that separates two surfaces, for callers that ask for colour edges too.
 EDGE_DELTA_E = 10.0
 
 
 def surface_breaks(frame: RGBDFrame, step: int, step_mm: float = STEP_MM,
-                   edge_delta_e: float = EDGE_DELTA_E) -> NDArray[np.bool_]:
+                   edge_delta_e: float | None = None) -> NDArray[np.bool_]:
     """Breaks at the map's resolution (native / `step`): a map pixel is a break when any
-    native pixel of its block is a depth step, a colour edge or has no depth."""
+    native pixel of its block is a depth step, has no depth or, given `edge_delta_e`, is
+    a colour edge."""
     depth = np.asarray(frame.depth, dtype=np.float32)
     smooth = cv2.medianBlur(depth, 5) * 1000.0
     jump = np.zeros_like(smooth)  # largest change to a 4-neighbour
@@ -40,15 +47,21 @@ def surface_breaks(frame: RGBDFrame, step: int, step_mm: float = STEP_MM,
     jump[:, 1:] = np.maximum(jump[:, 1:], across)
     jump[:-1] = np.maximum(jump[:-1], down)
     jump[1:] = np.maximum(jump[1:], down)
+    native = (depth <= 0) | (jump >= step_mm)
+    if edge_delta_e is not None:
+        native |= colour_edges(frame) >= edge_delta_e
+    h, w = native.shape[0] // step, native.shape[1] // step
+    return native[: h * step, : w * step].reshape(h, step, w, step).any(axis=(1, 3))
+
+
+def colour_edges(frame: RGBDFrame) -> NDArray[np.float32]:
+    """Per native pixel, the CIE76 colour gradient (delta E per pixel, 3 px blur)."""
     lab = cv2.cvtColor(np.ascontiguousarray(np.asarray(frame.rgb)[..., :3]),
                        cv2.COLOR_RGB2LAB).astype(np.float32)
     lab[..., 0] *= 100.0 / 255.0
     lab[..., 1:] -= 128.0
     lab = cv2.GaussianBlur(lab, (3, 3), 0)
-    colour = np.sqrt(sum(np.hypot(*np.gradient(lab[..., c])) ** 2 for c in range(3)))
-    native = (depth <= 0) | (jump >= step_mm) | (colour >= edge_delta_e)
-    h, w = native.shape[0] // step, native.shape[1] // step
-    return native[: h * step, : w * step].reshape(h, step, w, step).any(axis=(1, 3))
+    return np.sqrt(sum(np.hypot(*np.gradient(lab[..., c])) ** 2 for c in range(3)))
 
 
 def diffuse_within(probabilities: NDArray, breaks: NDArray[np.bool_], valid: NDArray[np.bool_],

@@ -42,7 +42,7 @@ def depth_surfaces(view: LoopView, width: int,
     step = view.step(width)
 
     def build() -> NDArray[np.int32]:
-        breaks = surface_breaks(view.frame, step, edge_delta_e=np.inf)
+        breaks = surface_breaks(view.frame, step)
         height, width_px = view.small_shape(width)
         wall = np.ones((height, width_px), np.uint8)
         bh, bw = min(height, breaks.shape[0]), min(width_px, breaks.shape[1])

@@ -98,12 +98,14 @@ class SelectionConfig(_Model):
                                     "steps) that hold no measurement yet, so one reading "
                                     "settles a surface and the rest go where the map is "
                                     "unsure (beyond the paper); false: by distance alone.")
-    refine_iterations: int = Field(150, ge=0, le=2000, description="Categorical maps: "
+    refine_iterations: int = Field(600, ge=0, le=2000, description="Categorical maps: "
                                    "average the class probabilities with their neighbours "
                                    "this many times (at 160 px), never across a depth step "
-                                   "or colour edge of the view's capture, so a region's "
-                                   "class reaches up to its visible outline (beyond the "
-                                   "paper); 0: the field's map as rendered.")
+                                   "of the view's capture, so a region's class reaches up "
+                                   "to its visible outline (beyond the paper); 0: the "
+                                   "field's map as rendered. 600 rather than 150: on the "
+                                   "final fields of six laundry-pile runs, 0.914 against "
+                                   "0.900 mIoU (0.14 s a render).")
     confident_below: float | None = Field(None, ge=0.0, le=1.0, description="Stop early when "
                                           "no pixel the mode could act on has a normalised "
                                           "uncertainty above this; None: always run all "
