@@ -127,27 +127,21 @@ def test_a_step_budget_trains_the_same_number_of_steps_whatever_the_load(tmp_pat
 def test_a_second_run_of_the_seed_gives_the_same_record_under_load(small_record, tmp_path,
                                                                    monkeypatch):
     """With step budgets the simulator counts the training while the arm moves by its own
-    clock, so another job beside the run (here a thread holding the interpreter) changes
+    clock, so another job beside the run (here a process spinning on one core) changes
     nothing: the bench can judge a change on one run."""
-    import threading
+    import subprocess
+    import sys
 
     from small_runs import small_run
 
     _, first = small_record
     monkeypatch.setenv("PROBEFIELD_CONFIG_DIR", str(tmp_path / "config"))
-    stop = threading.Event()
-
-    def load() -> None:
-        while not stop.is_set():
-            sum(i * i for i in range(20_000))
-
-    hog = threading.Thread(target=load, daemon=True)
-    hog.start()
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:
         small_run(tmp_path / "again")
     finally:
-        stop.set()
-        hog.join()
+        hog.kill()
+        hog.wait()
 
     def lines(root):
         return [{k: e[k] for k in ("pixel", "label", "metrics", "labelled_keyframes")}
