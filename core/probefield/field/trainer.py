@@ -80,6 +80,7 @@ class FieldTrainer:
         self.lock = threading.RLock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self._background_steps = 0  # steps the running (or last) training thread ran
         self.last_metrics: dict[str, float] = {}
 
     @property
@@ -349,8 +350,6 @@ class FieldTrainer:
 
         self._thread = threading.Thread(target=run, name="field-trainer", daemon=True)
         self._thread.start()
-
-    _background_steps = 0
 
     def stop_background(self) -> int:
         """Stop the training thread; the steps it ran since `start_background()` (0 when
