@@ -68,3 +68,32 @@ def test_a_run_that_stopped_early_keeps_its_last_value():
     curve = [{"interactions": 0, "miou": 0.2}, {"interactions": 5, "miou": 0.95}]
     assert at(curve, "miou", 10) == 0.95
     assert at(curve, "miou", 3) == 0.2
+
+
+def test_the_segment_gap_is_judged_on_the_papers_protocol_and_reports_both_scores():
+    def segment(field: float, propagated: float) -> dict:
+        curve = [{"interactions": i, "miou": field, "propagated_miou": propagated}
+                 for i in range(10)]
+        return {"status": "finished", "interactions": 9, "miou": field,
+                "propagated_miou": propagated, "curve": curve, "noi_0.9": {"material": None},
+                "heads": {"material": {}}}
+
+    entropy = [0.5 + 0.014 * i for i in range(31)]  # 0.92 at 30
+    results = {Cell("laundry-pile", "entropy", s, "spectro"): _metrics(entropy) for s in (0, 1)}
+    results |= {Cell("laundry-pile", "segment", 0, "spectro"): segment(0.70, 0.58),
+                Cell("laundry-pile", "segment", 1, "spectro"): segment(0.68, 0.56)}
+    rows = {r["strategy"]: r for r in table_rows(results)}
+    assert rows["segment"]["final"] == pytest.approx(0.69)
+    assert rows["segment (propagated)"]["final"] == pytest.approx(0.57)
+    assert rows["segment (propagated)"]["false_confidence"] is None
+    checks = {name: (passed, figure) for name, passed, figure in targets(list(rows.values()),
+                                                                         None, None)}
+    passed, figure = checks["laundry-pile: segment >= 0.25 below entropy"]
+    assert passed is True  # 0.92 - 0.57; through the field (0.69) it would not be
+    assert "0.570 vs 0.920" in figure and "0.690" in figure
+    del results[Cell("laundry-pile", "segment", 0, "spectro")]["propagated_miou"]
+    del results[Cell("laundry-pile", "segment", 1, "spectro")]["propagated_miou"]
+    rows = {r["strategy"]: r for r in table_rows(results)}  # older records: the field's map
+    assert "segment (propagated)" not in rows
+    checks = {name: passed for name, passed, _ in targets(list(rows.values()), None, None)}
+    assert checks["laundry-pile: segment >= 0.25 below entropy"] is False

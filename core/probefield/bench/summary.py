@@ -11,12 +11,15 @@ from typing import Any
 import numpy as np
 
 from probefield.bench.grid import Cell
+from probefield.experiment.metrics import interactions_to
 
 #: Targets of the bench (issue 7): mean over seeds, <= 30 interactions.
 MIOU_TARGETS = {"material-objects": 0.91, "laundry-pile": 0.89, "rigidity-mix": 0.91}
 SEGMENT_GAP_SCENE, SEGMENT_GAP = "laundry-pile", 0.25
 CYLINDER_TOLERANCE, BOX_TOLERANCE = 0.10, 0.15
 DEMO_LIMIT_S = 300.0
+#: The segment baseline's score under the paper's protocol, and its rows' strategy suffix.
+PROPAGATED, PROPAGATED_SUFFIX = "propagated_miou", "(propagated)"
 
 
 def at(curve: Sequence[Mapping[str, Any]], key: str, interactions: int) -> float | None:
@@ -36,31 +39,43 @@ def _mean_std(values: list[float]) -> tuple[float | None, float | None]:
 
 
 def table_rows(results: Mapping[Cell, Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """One row per scene and strategy, and for the segment baseline a second row scored
+    as the paper scored it (`propagated_miou`: its readings over its segments, no field)."""
     groups: dict[tuple[str, str], list[tuple[Cell, Mapping[str, Any]]]] = defaultdict(list)
     for cell, metrics in results.items():
         groups[cell.scene, cell.strategy].append((cell, metrics))
     rows = []
     for (scene, strategy), runs in sorted(groups.items()):
         key = "miou" if any("miou" in m for _, m in runs) else "l1"
-        final = [m.get(key) for _, m in runs]
-        row: dict[str, Any] = {"scene": scene, "strategy": strategy, "mode": runs[0][0].mode,
-                               "seeds": len(runs), "metric": key}
-        row["final"], row["final_std"] = _mean_std(final)
-        for k in (10, 20):  # a run that ended early keeps its last value; a shorter one has none
-            row[f"at_{k}"], row[f"at_{k}_std"] = _mean_std(
-                [at(m.get("curve", []), key, k) for _, m in runs
-                 if m.get("status") != "finished" or m.get("interactions", 0) >= k])
-        noi = [next(iter((m.get("noi_0.9") or {}).values()), None) for _, m in runs]
-        reached = [n for n in noi if n is not None]
-        row["noi"] = float(np.mean(reached)) if reached else None
-        row["noi_reached"] = len(reached)
+        rows.append(_row(scene, strategy, runs, key))
+        if any(PROPAGATED in m for _, m in runs):
+            rows.append(_row(scene, f"{strategy} {PROPAGATED_SUFFIX}", runs, PROPAGATED))
+    return rows
+
+
+def _row(scene: str, strategy: str, runs: list[tuple[Cell, Mapping[str, Any]]], key: str
+         ) -> dict[str, Any]:
+    field_map = key != PROPAGATED  # the propagated label image has no confidence or views
+    row: dict[str, Any] = {"scene": scene, "strategy": strategy, "mode": runs[0][0].mode,
+                           "seeds": len(runs), "metric": key if field_map else "miou"}
+    row["final"], row["final_std"] = _mean_std([m.get(key) for _, m in runs])
+    for k in (10, 20):  # a run that ended early keeps its last value; a shorter one has none
+        row[f"at_{k}"], row[f"at_{k}_std"] = _mean_std(
+            [at(m.get("curve", []), key, k) for _, m in runs
+             if m.get("status") != "finished" or m.get("interactions", 0) >= k])
+    noi = [interactions_to(m.get("curve", []), key, 0.9) if not field_map
+           else next(iter((m.get("noi_0.9") or {}).values()), None) for _, m in runs]
+    reached = [n for n in noi if n is not None]
+    row["noi"] = float(np.mean(reached)) if reached else None
+    row["noi_reached"] = len(reached)
+    row["false_confidence"] = row["heldout"] = None
+    if field_map:
         row["false_confidence"], _ = _mean_std([m.get("false_confidence") for _, m in runs])
         row["heldout"], _ = _mean_std([(m.get("heldout") or {}).get(f"{_head(m)}.{key}")
                                        for _, m in runs])
-        row["interactions"], _ = _mean_std([m.get("interactions") for _, m in runs])
-        row["wall_s"], _ = _mean_std([m.get("wall_s") for _, m in runs])
-        rows.append(row)
-    return rows
+    row["interactions"], _ = _mean_std([m.get("interactions") for _, m in runs])
+    row["wall_s"], _ = _mean_std([m.get("wall_s") for _, m in runs])
+    return row
 
 
 def _head(metrics: Mapping[str, Any]) -> str:
@@ -108,11 +123,17 @@ def targets(rows: list[dict[str, Any]], force: Mapping[str, Any] | None,
                 continue
             out.append((f"{scene}: entropy above random at {k}", e[f"at_{k}"] > r[f"at_{k}"],
                         f"{e[f'at_{k}']:.3f} vs {r[f'at_{k}']:.3f}"))
-    e, s = by.get((SEGMENT_GAP_SCENE, "entropy")), by.get((SEGMENT_GAP_SCENE, "segment"))
-    if e is not None and s is not None and e["final"] is not None and s["final"] is not None:
+    e = by.get((SEGMENT_GAP_SCENE, "entropy"))
+    s = by.get((SEGMENT_GAP_SCENE, "segment"))
+    p = by.get((SEGMENT_GAP_SCENE, f"segment {PROPAGATED_SUFFIX}"))
+    baseline = p if p is not None and p["final"] is not None else s
+    if e is not None and baseline is not None and e["final"] is not None \
+            and baseline["final"] is not None:
+        figure = f"{baseline['final']:.3f} vs {e['final']:.3f}"
+        if baseline is p and s is not None and s["final"] is not None:
+            figure += f" (segment labels through the field: {s['final']:.3f})"
         out.append((f"{SEGMENT_GAP_SCENE}: segment >= {SEGMENT_GAP} below entropy",
-                    e["final"] - s["final"] >= SEGMENT_GAP,
-                    f"{s['final']:.3f} vs {e['final']:.3f}"))
+                    e["final"] - baseline["final"] >= SEGMENT_GAP, figure))
     if force:
         worst = max((c["relative_error"] for c in force.get("cylinders", [])), default=None)
         if worst is not None:

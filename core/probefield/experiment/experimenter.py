@@ -50,6 +50,7 @@ from probefield.experiment.scoring import (
     score_heldout,
     score_view,
 )
+from probefield.experiment.segment_baseline import propagated_scores
 from probefield.experiment.table_model import TableModel
 from probefield.experiment.view_maps import ViewMaps, render_view_maps, scheduled_weight
 from probefield.experiment.views import LoopView, visible_pixel
@@ -440,7 +441,6 @@ class Experimenter:
             self._mesh_stale = False
 
         t0 = time.perf_counter()
-        point, rendered = self._curve_point(index + 1)
         entry = {
             "index": index + 1, "mode": mode.id, "property": mode.head.name,
             "view": selection.view, "keyframe": view.keyframe,
@@ -458,8 +458,9 @@ class Experimenter:
             "reading": trace.summary() if trace is not None else None,
             "trace_file": self.record.write_trace(index + 1, trace.channels)
             if trace is not None else None,
-            "metrics": {k: v for k, v in point.items() if k not in ("interactions",)},
         }
+        point, rendered = self._curve_point(index + 1, latest=entry)
+        entry["metrics"] = {k: v for k, v in point.items() if k not in ("interactions",)}
         self.curve.append(point)
         self.entries.append(entry)
         self.record.append_interaction({**entry, "timings": timings})
@@ -618,9 +619,11 @@ class Experimenter:
 
     # -- scoring and the record -----------------------------------------------------------
 
-    def _curve_point(self, interactions: int) -> tuple[dict[str, Any], ViewMaps | None]:
+    def _curve_point(self, interactions: int, latest: dict[str, Any] | None = None
+                     ) -> tuple[dict[str, Any], ViewMaps | None]:
         """The metrics now, and the interaction view's maps they were scored on (None
-        without ground truth), which the interaction's images reuse."""
+        without ground truth), which the interaction's images reuse. `latest`: the
+        interaction not yet in `entries` whose reading the segment baseline counts."""
         point: dict[str, Any] = {"interactions": interactions,
                                  "wall_s": self.previous_wall_s + time.perf_counter()
                                  - self._start}
@@ -628,7 +631,16 @@ class Experimenter:
         if view.truth is None:
             return point, None
         maps = self._render(view)
-        scores = score_view(maps, self.scene, self.trainer.heads, self.config.selection.width)
+        width = self.config.selection.width
+        scores = score_view(maps, self.scene, self.trainer.heads, width)
+        for mode in self.modes:  # the segment baseline also as the paper scored it
+            if isinstance(mode.strategy, SegmentStrategy) and mode.head.name in scores:
+                scores[mode.head.name].update(propagated_scores(
+                    mode.strategy, view, maps.rgb, maps.depth,
+                    [*self.entries, *([latest] if latest else [])], mode.id,
+                    mode.head, self.scene, width, self.table.frame_masks(view.frame,
+                                                                         view.step(width)),
+                    self.table_classes.get(mode.head.name)))
         alias(point, scores)
         return point, maps
 

@@ -22,7 +22,7 @@ from probefield.field.heads import HeadSpec
 from probefield.scenes.schema import Scene
 
 #: The plain (unprefixed) metrics of `metrics.json`: the first head's.
-SUMMARY_KEYS = ("miou", "false_confidence", "l1", "relative_error")
+SUMMARY_KEYS = ("miou", "false_confidence", "l1", "relative_error", "propagated_miou")
 
 
 def alias(point: dict[str, Any], scores: Mapping[str, Mapping[str, float]]) -> None:

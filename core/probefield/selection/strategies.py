@@ -240,7 +240,9 @@ class SegmentStrategy:
     queried: dict[int, Pixel] = field(default_factory=dict)
     _key: int | None = field(default=None, init=False, repr=False)
 
-    def _segments_for(self, view_maps: Mapping[str, NDArray]) -> NDArray[np.int32]:
+    def segments_for(self, view_maps: Mapping[str, NDArray]) -> NDArray[np.int32]:
+        """The segments of the keyframe in `view_maps` (its own `segments`, else computed
+        from `rgb` and `depth`); a new image starts the bookkeeping afresh."""
         if "segments" in view_maps:
             return np.asarray(view_maps["segments"], dtype=np.int32)
         rgb, depth = np.asarray(view_maps["rgb"]), np.asarray(view_maps["depth"])
@@ -253,7 +255,7 @@ class SegmentStrategy:
 
     def choose(self, view_maps: Mapping[str, NDArray], allowed: BoolArray,
                rng: np.random.Generator) -> Pixel | None:
-        segments = self._segments_for(view_maps)
+        segments = self.segments_for(view_maps)
         ids, areas = np.unique(segments[segments >= 0], return_counts=True)
         for segment in ids[np.argsort(-areas, kind="stable")]:
             if int(segment) in self.queried:

@@ -1,0 +1,84 @@
+"""The segment baseline scored as the paper scored it: its readings, not a field, as the map.
+
+The paper's class-agnostic baselines segment the keyframe, take one reading per segment
+and propagate it to the segment; that label image is what their mIoU measures (0.56 on the
+laundry pile). Our `segment` strategy also feeds those labels to the field, whose map then
+fills the cuts between segments and smooths across them, so it scores higher than the
+paper's baseline did. Both are recorded: `miou` is the field's map like every strategy's,
+`propagated_miou` is the paper's protocol. The table model's verdict (the same prior every
+strategy's map gets) labels the table; what no reading reached stays unlabelled and counts
+as wrong.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from probefield.experiment.metrics import continuous_errors, miou
+from probefield.experiment.scoring import truth_for_head
+from probefield.experiment.table_model import TableMasks
+from probefield.experiment.views import LoopView, project
+from probefield.field.heads import HeadSpec
+from probefield.scenes.schema import Scene
+from probefield.selection.strategies import SegmentStrategy, propagate
+
+Pixel = tuple[int, int]
+
+
+def readings_in_view(entries: Iterable[Mapping[str, Any]], mode_id: str, view: LoopView,
+                     width: int) -> dict[Pixel, Any]:
+    """{selection pixel of `view`: label value} of the mode's successful interactions.
+
+    Each point is projected into the view's capture: a point chosen in this capture lands
+    on the pixel it was chosen at (its ray), one read before a re-scan where it is now
+    (nowhere if outside the image). No depth check: a young field's surface can sit a few
+    centimetres off the measured one, and the reading still belongs to its pixel.
+    """
+    step = view.step(width)
+    out: dict[Pixel, Any] = {}
+    for entry in entries:
+        if entry["mode"] != mode_id or not entry["success"] or entry.get("label") is None:
+            continue
+        pixel = project(np.asarray(entry["point"], dtype=float), view.frame)
+        if pixel is not None:
+            out[int(pixel[1] / step), int(pixel[0] / step)] = entry["label"]["value"]
+    return out
+
+
+def propagated_map(segments: NDArray[np.int32], readings: Mapping[Pixel, Any],
+                   spec: HeadSpec, table: TableMasks | None = None,
+                   table_class: int | None = None) -> NDArray:
+    """The baseline's label image: each reading over its segment, the table model's
+    table pixels the table class; -1 (categorical) or NaN (continuous) elsewhere."""
+    categorical = spec.kind == "categorical"
+    values = {p: int(v) if categorical else float(v) for p, v in readings.items()}
+    labels = propagate(segments, values, -1 if categorical else np.nan)
+    if categorical and table is not None and table_class is not None:
+        h, w = labels.shape
+        on_table = (table.table & ~table.off_table)[:h, :w]
+        labels[on_table] = table_class
+    return labels
+
+
+def propagated_scores(strategy: SegmentStrategy, view: LoopView, rgb: NDArray, depth: NDArray,
+                      entries: Iterable[Mapping[str, Any]], mode_id: str, spec: HeadSpec,
+                      scene: Scene, width: int, table: TableMasks | None = None,
+                      table_class: int | None = None) -> dict[str, float]:
+    """`propagated_miou` (or `propagated_l1`, `propagated_relative_error`) of the mode's
+    readings spread over the strategy's segments of `view`; {} without ground truth."""
+    if view.truth is None:
+        return {}
+    truth = truth_for_head(scene, spec, view.truth, view.step(width))
+    if truth is None:
+        return {}
+    segments = strategy.segments_for({"rgb": rgb, "depth": depth})
+    labels = propagated_map(segments, readings_in_view(entries, mode_id, view, width), spec,
+                            table, table_class)
+    if spec.kind == "categorical":
+        return {"propagated_miou": miou(labels, truth)}
+    errors = continuous_errors(np.nan_to_num(labels, nan=0.0), truth)
+    return {f"propagated_{k}": v for k, v in errors.items()}
