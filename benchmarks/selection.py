@@ -15,7 +15,7 @@ import time
 import numpy as np
 import torch
 
-from probefield.experiment.edge_aware_map import diffuse_within
+from probefield.experiment.edge_aware_map import diffuse_within, fill_breaks
 from probefield.experiment.run_config import SelectionConfig
 from probefield.experiment.view_maps import view_breaks
 from probefield.feasibility.mask import FeasibilityMask, QueryMask
@@ -31,6 +31,7 @@ from probefield.plugin_host import load_plugins
 from probefield.selection.entropy_selector import normalised_entropy
 from probefield.selection.selection_step import select_target
 from probefield.selection.strategies import make_strategy
+from probefield.selection.table_prior import TABLE_MARGIN_M
 from probefield.sim.factory import make_sim_robot
 from probefield_sdk import Pose
 from probefield_sdk.mode_parts import build_mode
@@ -78,8 +79,11 @@ def main() -> None:
         view = render_view(trainer.field, frames[0].pose, W, H, small,
                            depth=frames[0].depth[::4, ::4])
         maps = surface_maps(np.where(view.valid, view.depth, 0.0), frames[0].pose, small, table)
-        probs = diffuse_within(view.probabilities["rigidity"], view_breaks(frames[0], 4),
-                               view.valid, REFINE_ITERATIONS)
+        breaks = view_breaks(frames[0], 4)
+        probs = diffuse_within(view.probabilities["rigidity"], breaks, view.valid,
+                               REFINE_ITERATIONS)
+        probs = fill_breaks(probs, breaks, view.valid, frames[0].depth[::4, ::4],
+                            np.nan_to_num(maps.height, nan=-1.0) > TABLE_MARGIN_M)
         chosen = select_target(maps, {"entropy": normalised_entropy(probs),
                                       "rgb": view.colour, "depth": view.depth},
                                strategy, feasibility, query, kinematics, world, q_now,

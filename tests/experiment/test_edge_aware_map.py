@@ -9,7 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from probefield.experiment.edge_aware_map import EDGE_DELTA_E, diffuse_within, surface_breaks
+from probefield.experiment.edge_aware_map import (
+    EDGE_DELTA_E,
+    diffuse_within,
+    fill_breaks,
+    surface_breaks,
+)
 from probefield.robot.rgbd import Intrinsics, RGBDFrame
 
 H, W, STEP = 120, 160, 4
@@ -72,3 +77,39 @@ def test_without_breaks_a_map_is_only_smoothed_and_invalid_pixels_are_left_alone
     refined = diffuse_within(field, np.zeros((H, W), bool), valid, 50)
     np.testing.assert_allclose(refined[:, 10:], field[:, 10:], atol=1e-5)
     np.testing.assert_allclose(refined[:, :10], field[:, :10])
+
+
+def test_the_pixels_on_a_step_take_the_class_of_the_sheet_their_depth_is_on() -> None:
+    frame = _two_sheets()
+    breaks = surface_breaks(frame, STEP)
+    field = np.zeros((H, W, 2))
+    field[:, :EDGE_COLUMN] = [0.9, 0.1]
+    field[:, EDGE_COLUMN:] = [0.1, 0.9]
+    on_step = breaks.copy()
+    on_step[:5], on_step[-5:] = False, False
+    field[on_step] = [0.5, 0.5]  # the field's blur across the edge
+    field[on_step & (np.arange(W) >= EDGE_COLUMN)] = [0.6, 0.4]  # ... wrong on the right
+    depth = frame.depth[::STEP, ::STEP]
+    valid = np.ones((H, W), bool)
+    filled = fill_breaks(diffuse_within(field, breaks, valid, 150), breaks, valid, depth)
+    upper = depth < 0.498  # the pixel's own measured depth says which sheet it is on
+    assert on_step.sum() > 100
+    assert (filled.argmax(-1)[on_step & upper] == 1).all()
+    assert (filled.argmax(-1)[on_step & ~upper] == 0).all()
+    np.testing.assert_allclose(filled[~breaks], diffuse_within(field, breaks, valid, 150)[~breaks])
+
+
+def test_a_break_pixel_takes_nothing_from_the_other_side_of_the_table_mask() -> None:
+    """A box's foot meets the table top at the same depth; the table must not bleed up."""
+    probs = np.zeros((5, 5, 2))
+    probs[..., 0] = 1.0  # everything around is table ...
+    probs[2, 2] = [0.2, 0.8]  # ... but the break pixel itself is the box's
+    breaks = np.zeros((5, 5), bool)
+    breaks[2, 2] = True
+    depth = np.full((5, 5), 0.6)
+    valid = np.ones((5, 5), bool)
+    off_table = np.zeros((5, 5), bool)
+    off_table[2, 2] = True
+    assert fill_breaks(probs, breaks, valid, depth)[2, 2].argmax() == 0
+    kept = fill_breaks(probs, breaks, valid, depth, side=off_table)
+    np.testing.assert_allclose(kept[2, 2], [0.2, 0.8])

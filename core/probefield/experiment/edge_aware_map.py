@@ -9,6 +9,14 @@ probabilities together up to its visible outline, so a strip the field got wrong
 a region it got right takes that region's class. Smooth surfaces with no break are only
 smoothed, not changed in kind.
 
+Break pixels themselves (a line one or two map pixels wide along every step) are where
+the field is least right, blurred across the edge, and averaging leaves them as they are.
+On the final fields of 13 bench runs two thirds of the remaining errors were on them. So
+each then takes the average of the sharpened pixels around it whose measured depth is
+within a few millimetres of its own: the surface it belongs to, on whichever side of the
+step that is (`fill_breaks`). Re-scoring those runs, laundry-pile went from 0.912 to
+0.950 on average, material-objects from 0.968 to 0.973 and rigidity-mix stayed at 0.994.
+
 Colour edges are not breaks by default: re-scoring the final fields of 14 bench runs
 (laundry-pile, material-objects, rigidity-mix, the segment baseline), depth steps alone
 scored higher in 12, by 0.01 to 0.03 mIoU (two laundry runs lost 0.002 and 0.006). A
@@ -29,6 +37,9 @@ from probefield.robot.rgbd import RGBDFrame
 #: break. On the laundry pile seen from 0.5 m, 99 % of the pixel pairs inside a sheet
 #: (wrinkles, noise) stay under it, and half of those across a sheet's edge go over it.
 STEP_MM = 3.0
+#: How far (map pixels) a break pixel looks for the surface it belongs to, and the depth
+#: difference (m) and distance (map pixels) over which a neighbour's weight falls off.
+FILL_RADIUS_PX, FILL_DEPTH_M, FILL_SPREAD_PX = 2, 0.003, 1.5
 #: A colour change between neighbouring native pixels (CIE76 delta E, after a 3 px blur)
 #: that separates two surfaces, for callers that ask for colour edges too.
 EDGE_DELTA_E = 10.0
@@ -96,3 +107,45 @@ def diffuse_within(probabilities: NDArray, breaks: NDArray[np.bool_], valid: NDA
     for _ in range(iterations):
         flat = step @ flat
     return flat.reshape(h, w, c).astype(np.float64)
+
+
+def fill_breaks(probabilities: NDArray, breaks: NDArray[np.bool_], valid: NDArray[np.bool_],
+                depth: NDArray, side: NDArray[np.bool_] | None = None,
+                radius: int = FILL_RADIUS_PX, depth_m: float = FILL_DEPTH_M,
+                spread_px: float = FILL_SPREAD_PX) -> NDArray[np.float64]:
+    """Each valid break pixel with depth takes the weighted average of the non-break valid
+    pixels within `radius`, weighted by exp(-(dz / depth_m)^2) exp(-d^2 / 2 spread_px^2);
+    one with no such neighbour keeps its own value.
+
+    `depth` is the capture's measured depth at the map's pixels. Given `side` (the table
+    model's off-table mask), a neighbour counts only on the same side of it: where a box
+    stands on the table, its foot and the table top meet at one depth.
+    """
+    p = np.asarray(probabilities, dtype=np.float64)
+    h, w, _ = p.shape
+    cut = np.zeros((h, w), bool)
+    bh, bw = min(h, breaks.shape[0]), min(w, breaks.shape[1])
+    cut[:bh, :bw] = breaks[:bh, :bw]
+    z = np.asarray(depth, dtype=np.float64)[:h, :w]
+    measured = np.asarray(valid, dtype=bool) & (z > 0)
+    donors, targets = measured & ~cut, measured & cut
+    if not targets.any():
+        return p.copy()
+    same = np.zeros((h, w), bool) if side is None else np.asarray(side, dtype=bool)[:h, :w]
+    total, weights = np.zeros_like(p), np.zeros((h, w))
+    for dy in range(-radius, radius + 1):
+        for dx in range(-radius, radius + 1):
+            if dy == 0 and dx == 0:
+                continue
+            # target (y, x) in `to`, its neighbour (y + dy, x + dx) in `frm`
+            frm = (slice(max(dy, 0), h + min(dy, 0)), slice(max(dx, 0), w + min(dx, 0)))
+            to = (slice(max(-dy, 0), h + min(-dy, 0)), slice(max(-dx, 0), w + min(-dx, 0)))
+            usable = donors[frm] & targets[to] & (same[frm] == same[to])
+            weight = usable * np.exp(-((z[frm] - z[to]) / depth_m) ** 2
+                                     - (dy * dy + dx * dx) / (2.0 * spread_px**2))
+            total[to] += weight[..., None] * p[frm]
+            weights[to] += weight
+    out = p.copy()
+    filled = targets & (weights > 1e-9)
+    out[filled] = total[filled] / weights[filled][:, None]
+    return out

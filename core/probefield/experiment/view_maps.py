@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.experiment.edge_aware_map import diffuse_within, surface_breaks
+from probefield.experiment.edge_aware_map import diffuse_within, fill_breaks, surface_breaks
 from probefield.experiment.frame_cache import FrameCache
 from probefield.experiment.read_regions import unread_surfaces
 from probefield.experiment.table_model import TableModel
@@ -23,7 +23,7 @@ from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
 from probefield.field.network import PropertyField
 from probefield.field.views import RenderedView, render_view
-from probefield.selection.table_prior import restrict_table_class, table_plane
+from probefield.selection.table_prior import TABLE_MARGIN_M, restrict_table_class, table_plane
 from probefield_sdk import SurfaceMaps
 
 #: Distance (m) over which a measurement of a continuous property is trusted to spread.
@@ -99,7 +99,7 @@ def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table
         iterations = round(refine_iterations * (width_px / 160) ** 2)
     for name, spec in field_net.specs.items():
         out.heads[name] = head_maps(rendered, spec, heights, table_classes.get(name), plane,
-                                    off, breaks, iterations)
+                                    off, breaks, iterations, depth)
         weight = 1.0 if spec.kind == "continuous" else categorical_coverage
         if measured is not None and weight > 0:
             far = weight * coverage(surface.points, measured.get(name), coverage_m)
@@ -147,12 +147,18 @@ def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArr
 def head_maps(rendered: RenderedView, spec: HeadSpec, heights: NDArray,
               table_class: int | None, plane: NDArray[np.bool_] | None = None,
               off_table: NDArray[np.bool_] | None = None,
-              breaks: NDArray[np.bool_] | None = None, refine_iterations: int = 0) -> HeadMaps:
+              breaks: NDArray[np.bool_] | None = None, refine_iterations: int = 0,
+              depth: NDArray | None = None) -> HeadMaps:
+    """One head's maps; with `breaks` and `refine_iterations`, a categorical head is
+    sharpened (`edge_aware_map`), its break pixels filled from `depth` when given."""
     valid = rendered.valid
     if spec.kind == "categorical":
         probs = rendered.probabilities[spec.name]
         if breaks is not None and refine_iterations > 0:
             probs = diffuse_within(probs, breaks, valid, refine_iterations)
+            if depth is not None:
+                side = off_table if off_table is not None else heights > TABLE_MARGIN_M
+                probs = fill_breaks(probs, breaks, valid, depth, side)
         if table_class is not None:
             probs, entropy = restrict_table_class(probs, heights, table_class, plane=plane,
                                                   off_table=off_table)
