@@ -59,9 +59,16 @@ def cylinders(seed: int = 0) -> list[dict[str, Any]]:
     return out
 
 
-def heavy_box(out: Path, seed: int = 0, pushes: int = 3, **overrides: Any) -> dict[str, Any]:
-    """Run the loop on `push-heavy-box` and compare the rendered profile with the model."""
-    from probefield.experiment.experimenter import Experimenter
+def heavy_box(out: Path, seed: int = 0, pushes: int = 3, threads: int = 2, **overrides: Any
+              ) -> dict[str, Any]:
+    """Run the loop on `push-heavy-box` and compare the rendered profile with the model.
+
+    Torch's thread count is set (`threads`), not inherited from whatever ran before in the
+    process: it changes the order of the field's sums, and three pushes placed a little
+    differently render a different profile (mean error 6 % with 2 threads, 16 % after
+    other runs had left torch at 1, on the same seed).
+    """
+    from probefield.experiment.experimenter import Experimenter, torch_threads
     from probefield.experiment.record import RunRecord
     from probefield.experiment.run_config import dump_run_config, load_run_config
     from probefield.experiment.view_maps import render_view_maps
@@ -70,8 +77,8 @@ def heavy_box(out: Path, seed: int = 0, pushes: int = 3, **overrides: Any) -> di
     from probefield.sim.factory import make_sim_robot
 
     config = load_run_config(scene="push-heavy-box", modes=["push"], interactions=pushes,
-                             count_failed=False,
-                             seed=seed, **overrides)
+                             count_failed=False, seed=seed, threads=threads, **overrides)
+    torch_threads(config)
     scene = load_scene(config.scene)
     registry = shared_registry()
     sim = make_sim_robot(scene, seed=seed, registry=registry)
