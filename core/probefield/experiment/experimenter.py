@@ -33,42 +33,36 @@ from probefield.experiment.active_mode import (
     activate,
     label_name,
 )
-from probefield.experiment.disturbance import DisturbanceDetector, depth_disagreement
+from probefield.experiment.disturbance import DisturbanceDetector
 from probefield.experiment.label_placement import (
-    anchor,
     label_table,
     place_measurement,
-    replay_labels,
 )
 from probefield.experiment.mesh_box import mesh_box
 from probefield.experiment.record import RunRecord
+from probefield.experiment.run_bookkeeping import RunBookkeeping
 from probefield.experiment.run_config import RunConfig
-from probefield.experiment.run_outputs import ImageStrips, alias, run_metrics, write_meshes
-from probefield.experiment.scan import capture_view, planning_models, scan, self_filtered
-from probefield.experiment.scoring import (
-    mean_uncertainty,
-    score_heldout,
-    score_view,
-)
-from probefield.experiment.segment_baseline import propagated_scores
+from probefield.experiment.run_outputs import ImageStrips
+from probefield.experiment.scan import planning_models, scan
+from probefield.experiment.scene_changes import REFIT_S, SceneChanges
+from probefield.experiment.scoring import mean_uncertainty
 from probefield.experiment.table_model import TableModel
-from probefield.experiment.view_maps import ViewMaps, render_view_maps, scheduled_weight
-from probefield.experiment.views import LoopView, visible_pixel
+from probefield.experiment.target_choice import TargetChoice
+from probefield.experiment.view_maps import ViewMaps
+from probefield.experiment.views import LoopView
 from probefield.feasibility.mask import QueryMask
 from probefield.field.config import preset
 from probefield.field.geometry import extract_mesh
-from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import TransferCheck
 from probefield.scenes.schema import Scene
-from probefield.selection.selection_step import Selection, select_from_views
+from probefield.selection.selection_step import Selection
 from probefield.selection.strategies import SegmentStrategy
 from probefield_sdk import (
     InteractionFailed,
     InteractionTarget,
     MotionFailed,
-    Pose,
     check_label,
 )
 
@@ -78,11 +72,6 @@ log = logging.getLogger(__name__)
 FAILED_RADIUS_PX = 4
 #: Consecutive failed interactions after which the run stops (something is wrong).
 MAX_CONSECUTIVE_FAILURES = 8
-#: Selection attempts per interaction: the candidates of a failed attempt are masked, so
-#: the next one ranks the rest (low, pitched push poses fail IK or collide often).
-SELECTION_ROUNDS = 6
-#: Training (s) on a fresh scan when weights come from a checkpoint or a re-scan.
-REFIT_S = 5.0
 
 
 @dataclass
@@ -101,8 +90,13 @@ class InteractionEvent:
     timings: dict[str, float]
 
 
-class Experimenter:
-    """One run of the loop over a robot backend, writing to a `RunRecord`."""
+class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
+    """One run of the loop over a robot backend, writing to a `RunRecord`.
+
+    Choosing targets (`target_choice.py`), keeping up with a changed scene
+    (`scene_changes.py`) and keeping the record (`run_bookkeeping.py`) are its mixins;
+    the state they share is set up here.
+    """
 
     def __init__(self, config: RunConfig, record: RunRecord, backend: Any, scene: Scene, *,
                  registry: Any, on_event: Callable[[InteractionEvent], None] | None = None,
@@ -184,28 +178,6 @@ class Experimenter:
             self.trainer.stop_background()
         self._finish()
         return self._metrics()
-
-    def _load_previous(self) -> list[dict[str, Any]]:
-        entries = self.record.interactions(repair=True)
-        checkpoint = self.record.load_checkpoint()
-        self._loaded_weights = False
-        if checkpoint is not None:
-            self.trainer.field.load_state_dict(checkpoint["field"])
-            self.trainer.optimiser.load_state_dict(checkpoint["optimiser"])
-            self._loaded_weights = True
-        previous = self.record.metrics() or {}
-        self.previous_wall_s = float(previous.get("wall_s") or 0.0)
-        # phase times add up over the sessions of a run, like wall_s
-        self.phase_s.update({k: float(v) for k, v in previous.get("phase_s", {}).items()})
-        # the JSONL is the truth: each line carries the metrics after its interaction
-        self.curve = [p for p in previous.get("curve", []) if p["interactions"] == 0]
-        self.curve += [{"interactions": e["index"], **e.get("metrics", {})} for e in entries]
-        self.rescans = int(previous.get("rescans", 0))
-        log.info("resuming %s after %d interaction(s)%s", self.record.root, len(entries),
-                 " with the saved field" if self._loaded_weights else "")
-        return entries
-
-    _loaded_weights = False
 
     def _timed(self, phase: str) -> _PhaseTimer:
         return _PhaseTimer(self.phase_s, phase)
@@ -306,73 +278,6 @@ class Experimenter:
                 log.error("%d interactions failed in a row: stopping", consecutive)
                 self.status = "aborted"
                 return
-
-    def _render_query_views(self) -> list[ViewMaps]:
-        """The query views as selection ranks them (coverage of the measurements included)."""
-        measured = self._measured_points()
-        return [self._render(v, measured) for v in self._query_views()]
-
-    def _render(self, view: LoopView, measured: dict[str, np.ndarray] | None = None,
-                ) -> ViewMaps:
-        """`view`'s maps now, with the run's table model (and, given `measured`, the
-        selection's coverage terms)."""
-        s = self.config.selection
-        with self.trainer.lock:
-            return render_view_maps(self.trainer.field, view, s.width, self.scene.table.height,
-                                    self.table_classes, measured, s.coverage_m,
-                                    self._categorical_coverage(), table=self.table,
-                                    refine_iterations=s.refine_iterations,
-                                    coverage_surfaces=s.coverage_surfaces)
-
-    def _categorical_coverage(self) -> float:
-        """The coverage weight for the next interaction (`categorical_coverage_end`)."""
-        s = self.config.selection
-        return scheduled_weight(s.categorical_coverage, s.categorical_coverage_end,
-                                len(self.entries), self.config.interactions)
-
-    def _measured_points(self) -> dict[str, np.ndarray]:
-        """Per head, the 3D points of successful measurements so far."""
-        out: dict[str, list] = {}
-        for entry in self.entries:
-            if entry["success"]:
-                out.setdefault(entry["property"], []).append(entry["point"])
-        return {head: np.asarray(points) for head, points in out.items()}
-
-    def _actionable_doubt(self, mode: ActiveMode, maps: list[ViewMaps],
-                          any_left: bool = False) -> float:
-        """The highest uncertainty over pixels the mode could still act on (-1 with
-        `any_left` when there are none)."""
-        best = -1.0 if any_left else 0.0
-        for m in maps:
-            feasible, _ = mode.feasibility.evaluate(m.surface)
-            allowed = feasible & mode.queries[m.view.keyframe].allowed
-            if allowed.any():
-                best = max(best, float(m.heads[mode.head.name].score[allowed].max()))
-        return best
-
-    def _select(self, mode: ActiveMode, maps: list[ViewMaps]) -> Selection | None:
-        tool = mode.approach(np.array([0.5, 0.0, 0.05]), np.array([-1.0, 0.0, 0.0]))[1]
-
-        def pose_for_target(point: np.ndarray, normal: np.ndarray) -> np.ndarray:
-            try:
-                return mode.approach(point, normal)[0].matrix
-            except (InteractionFailed, ValueError):
-                return Pose([10.0, 0.0, 0.0]).matrix  # unreachable: the IK check rejects it
-
-        queries = [(m.surface, m.strategy_maps(mode.head.name), mode.queries[m.view.keyframe])
-                   for m in maps]
-        chosen = None
-        for _ in range(SELECTION_ROUNDS):  # each round masks the candidates that failed
-            chosen = select_from_views(queries, mode.strategy, mode.feasibility,
-                                       self.kinematics, self.transfer_check,
-                                       self.backend.joint_positions(), pose_for_target,
-                                       tool=tool, candidates=self.config.selection.candidates,
-                                       rng=self.rng)
-            if chosen is not None or self._actionable_doubt(mode, maps, any_left=True) < 0:
-                break
-        if chosen is not None:
-            self.robot.hint(tool, pose_for_target(chosen.point, chosen.normal), chosen.q)
-        return chosen
 
     def _interact(self, index: int, mode: ActiveMode, selection: Selection,
                   maps: list[ViewMaps], select_s: float) -> dict[str, Any]:
@@ -514,198 +419,6 @@ class Experimenter:
         return place_measurement(self.trainer, self.views, mode, view, selection, value,
                                  confidence, self.config.selection.width,
                                  self.config.training.label_all_views)
-
-    def _return_to_view(self) -> None:
-        """Back to the interaction view; if the planner refuses, lift the tool and go back
-        checking against the table only.
-
-        The view is a configuration the scan reached before the mesh existed; a refusal
-        there comes from a spurious blob of the field's mesh near the arm, and aborting the
-        run for it would lose more than the backend's own contact stop risks.
-        """
-        goal = self.views[0].q
-        try:
-            self.robot.move_joints(goal)
-            return
-        except MotionFailed as exc:
-            log.warning("return to the view refused (%s); planning against the table only",
-                        exc)
-        self.world.remove("scene")
-        try:
-            try:
-                self.robot.move_joints(goal)
-            except MotionFailed as exc:
-                log.warning("still refused (%s); lifting the tool first", exc)
-                here = self.backend.tool_pose("poke_tip")
-                self.backend.move_to(Pose(here.position + [0.0, 0.0, 0.1], here.rotation),
-                                     tool="poke_tip")
-                self.robot.move_joints(goal)
-        finally:
-            if self.mesh is not None:
-                self.world.add_mesh("scene", self.mesh)
-
-    def _look_again(self, mode: ActiveMode, index: int,
-                    current: tuple[np.ndarray, HeadSpec, float, float] | None) -> bool:
-        """Capture the interaction view again: a new keyframe after a scene change, else
-        the disturbance test (and a re-scan when it fires)."""
-        view = self.views[0]
-        if mode.parts.manifest.changes_scene:
-            with self._timed("scan"):
-                fresh = capture_view(self.robot, view.q, self.trainer)
-                self.trainer.single_frame()
-                self.views = [fresh]
-                for m in self.modes:
-                    m.queries = {fresh.keyframe: self._replayed_queries(fresh)}
-                self._label_table()
-                if self.config.training.keep_labels_after_change:
-                    replay_labels(self.trainer, self.views, self.modes, self.entries)
-                    if current is not None:
-                        point, head, value, confidence = current
-                        target = int(value) if head.kind == "categorical" else value
-                        anchor(self.trainer, self.views, point, head.name, target, confidence)
-            self._mesh_stale = True  # rebuilt once the field has trained on the new frame
-            return False
-        if not self.config.disturbance.enabled:
-            return False
-        if not self.disturbance.check(self._disagreement(self_filtered(self.robot,
-                                                                       self.backend.capture()))):
-            return False
-        if self.rescans >= self.config.disturbance.max_rescans:
-            log.warning("disturbance after interaction %d, but the re-scan budget (%d) is spent",
-                        index + 1, self.config.disturbance.max_rescans)
-            return True
-        self.rescans += 1
-        self.on_phase(f"disturbance after interaction {index + 1}: re-scanning")
-        self._rescan()
-        return True
-
-    def _disagreement(self, frame: Any) -> float:
-        with self.trainer.lock:
-            return depth_disagreement(self.trainer.field, self.views[0], frame,
-                                      self.config.selection.width)
-
-    def _rescan(self) -> None:
-        """Forget the keyframes (keep the weights), scan again, put the labels back."""
-        with self.trainer.lock:
-            self.trainer.keyframes.frames.clear()
-        # the scene changed: more than a resume's refit, the weights know the old scene
-        self._scan_and_fit(max(REFIT_S, self.config.scan.geometry_s / 3))
-        self._replay(self.entries)
-
-    def _replay(self, entries: list[dict[str, Any]]) -> None:
-        """Labels back by their 3D points, and the tried points masked, on the new views."""
-        replay_labels(self.trainer, self.views, self.modes, entries)
-        for mode in self.modes:
-            mode.queries = {v.keyframe: self._replayed_queries(v, entries, mode.id)
-                            for v in self._query_views()}
-        if not self.entries:
-            self.entries = list(entries)
-            self.failures = Counter(e["reason"] for e in entries if not e["success"])
-
-    def _replayed_queries(self, view: LoopView, entries: list[dict[str, Any]] | None = None,
-                          mode_id: str | None = None) -> QueryMask:
-        """A fresh query mask of `view` with the points already tried masked."""
-        width = self.config.selection.width
-        query = self._new_query(view)
-        step = view.step(width)
-        for entry in entries if entries is not None else self.entries:
-            if mode_id is not None and entry["mode"] != mode_id:
-                continue
-            pixel = visible_pixel(np.asarray(entry["point"]), view.frame)
-            if pixel is not None:
-                query.mark(int(pixel[1] / step), int(pixel[0] / step),
-                           entry["reason"] or "tried", 2)
-        return query
-
-    # -- scoring and the record -----------------------------------------------------------
-
-    def _curve_point(self, interactions: int, latest: dict[str, Any] | None = None
-                     ) -> tuple[dict[str, Any], ViewMaps | None]:
-        """The metrics now, and the interaction view's maps they were scored on (None
-        without ground truth), which the interaction's images reuse. `latest`: the
-        interaction not yet in `entries` whose reading the segment baseline counts."""
-        point: dict[str, Any] = {"interactions": interactions,
-                                 "wall_s": self.previous_wall_s + time.perf_counter()
-                                 - self._start}
-        view = self.views[0]
-        if view.truth is None:
-            return point, None
-        maps = self._render(view)
-        width = self.config.selection.width
-        scores = score_view(maps, self.scene, self.trainer.heads, width)
-        for mode in self.modes:  # the segment baseline also as the paper scored it
-            if isinstance(mode.strategy, SegmentStrategy) and mode.head.name in scores:
-                scores[mode.head.name].update(propagated_scores(
-                    mode.strategy, view, maps.rgb, maps.depth,
-                    [*self.entries, *([latest] if latest else [])], mode.id,
-                    mode.head, self.scene, width, self.table.frame_masks(view.frame,
-                                                                         view.step(width)),
-                    self.table_classes.get(mode.head.name)))
-        alias(point, scores)
-        return point, maps
-
-    def _save_checkpoint(self) -> None:
-        with self.trainer.lock:
-            state = {"field": self.trainer.field.state_dict(),
-                     "optimiser": self.trainer.optimiser.state_dict(),
-                     "iteration": self.trainer.iteration, "interactions": len(self.entries)}
-        self.record.save_checkpoint(state)
-
-    def _metrics(self) -> dict[str, Any]:
-        run = {
-            "status": self.status, "scene": self.scene.name, "modes": self.config.modes,
-            "strategy": self.config.strategy, "preset": self.config.preset,
-            "seed": self.config.seed, "interactions": len(self.entries),
-            "successes": sum(1 for e in self.entries if e["success"]),
-            "failures": dict(self.failures), "rescans": self.rescans,
-            "wall_s": self.previous_wall_s + time.perf_counter() - self._start,
-            "phase_s": dict(self.phase_s),
-        }
-        return run_metrics(run, self.curve, self.trainer.heads, self.heldout)
-
-    def _write_metrics(self) -> None:
-        self.record.write_metrics(self._metrics())
-
-    def _write_images(self, index: int, mode: ActiveMode, maps: ViewMaps,
-                      pixel: tuple[int, int] | None, name: str | None = None,
-                      rendered: ViewMaps | None = None) -> np.ndarray:
-        """The strip of `maps` (as chosen on) with the prediction after the interaction:
-        `rendered`, that view rendered after training, or a render now."""
-        after = rendered if rendered is not None else self._render(maps.view)
-        return self.strips.write(name or f"{index:04d}",
-                                 f"#{index} {mode.id}" if name is None else name,
-                                 mode.head, maps, after, pixel)
-
-    def _finish(self) -> None:
-        """Held-out scores, meshes, montage and the final metrics (also after Ctrl-C)."""
-        self.trainer.stop_background()
-        if not self.views:
-            self._write_metrics()
-            return
-        try:
-            if self.config.heldout and hasattr(self.backend, "ground_truth"):
-                with self.trainer.lock:
-                    self.heldout = score_heldout(self.backend, self.trainer.field, self.scene,
-                                                 self.config.selection.width,
-                                                 self.table_classes, self.table,
-                                                 self.config.selection.refine_iterations)
-            self._save_checkpoint()
-            self._write_meshes()
-            if self.config.images:
-                mode = self.modes[0]
-                maps = self._render_query_views()[0]
-                final = self._write_images(len(self.entries), mode, maps, None, name="final")
-                self.strips.write_montage(final)
-        except KeyboardInterrupt:
-            log.warning("interrupted while writing the final files; metrics.json is kept")
-        self._write_metrics()
-
-    heldout: dict[str, Any] | None = None
-
-    def _write_meshes(self) -> None:
-        mesh = self._extract_mesh(above_table=False)
-        if mesh is not None:
-            write_meshes(self.record, mesh, self.trainer.field, self.trainer.heads)
 
 
 class _PhaseTimer:
