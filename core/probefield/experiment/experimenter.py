@@ -49,7 +49,7 @@ from probefield.experiment.scoring import mean_uncertainty
 from probefield.experiment.table_model import TableModel
 from probefield.experiment.target_choice import TargetChoice
 from probefield.experiment.view_maps import ViewMaps
-from probefield.experiment.views import LoopView
+from probefield.experiment.views import LoopView, measured_point
 from probefield.feasibility.mask import QueryMask
 from probefield.field.config import preset
 from probefield.field.geometry import extract_mesh
@@ -346,12 +346,15 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
             self._mesh_stale = False
 
         t0 = time.perf_counter()
+        surface = measured_point(view.frame, *view.native_pixel(*selection.pixel,
+                                                               c.selection.width))
         entry = {
             "index": index + 1, "mode": mode.id, "property": mode.head.name,
             "view": selection.view, "keyframe": view.keyframe,
             "pixel": list(selection.pixel),
             "pixel_native": list(view.native_pixel(*selection.pixel, c.selection.width)),
             "point": selection.point.tolist(), "normal": selection.normal.tolist(),
+            "surface_point": None if surface is None else surface.tolist(),
             "score": selection.score, "candidates": selection.candidates,
             "rejected": selection.rejected, "success": failure is None,
             "reason": None if failure is None else failure[0],

@@ -14,6 +14,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from probefield.experiment.active_mode import ActiveMode
 from probefield.experiment.table_model import TableModel
@@ -95,6 +96,18 @@ def place_measurement(trainer: FieldTrainer, views: Sequence[LoopView], mode: Ac
     return labelled
 
 
+def reading_point(entry: dict[str, Any]) -> NDArray[np.float64]:
+    """Where a recorded reading was taken, to put it back on new keyframes: the surface the
+    capture measured at its pixel (`surface_point`), else its target `point`.
+
+    The target point comes from the field's rendered depth, which sits up to 2-3 cm behind
+    the measured surface while the field is young; after a re-scan such a point fails the
+    new captures' depth check (`visible_pixel`) and its label was lost.
+    """
+    point = entry.get("surface_point")
+    return np.asarray(point if point is not None else entry["point"], dtype=float)
+
+
 def replay_labels(trainer: FieldTrainer, views: Sequence[LoopView],
                   modes: Iterable[ActiveMode], entries: Iterable[dict[str, Any]]) -> None:
     """Put recorded measurements back on the current keyframes, by their 3D points."""
@@ -105,5 +118,5 @@ def replay_labels(trainer: FieldTrainer, views: Sequence[LoopView],
             continue
         value = entry["label"]["value"]
         target = int(value) if mode.head.kind == "categorical" else float(value)
-        anchor(trainer, views, np.asarray(entry["point"]), mode.head.name, target,
+        anchor(trainer, views, reading_point(entry), mode.head.name, target,
                float(entry["label"]["confidence"]))

@@ -14,7 +14,7 @@ import numpy as np
 
 from probefield.experiment.active_mode import ActiveMode
 from probefield.experiment.disturbance import DisturbanceDetector, depth_disagreement
-from probefield.experiment.label_placement import anchor, replay_labels
+from probefield.experiment.label_placement import anchor, reading_point, replay_labels
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.scan import capture_view, self_filtered
 from probefield.experiment.views import LoopView, visible_pixel
@@ -143,7 +143,7 @@ class SceneChanges:
         for entry in entries if entries is not None else self.entries:
             if mode_id is not None and entry["mode"] != mode_id:
                 continue
-            pixel = visible_pixel(np.asarray(entry["point"]), view.frame)
+            pixel = visible_pixel(reading_point(entry), view.frame)
             if pixel is not None:
                 query.mark(int(pixel[1] / step), int(pixel[0] / step),
                            entry["reason"] or "tried", 2)

@@ -74,3 +74,16 @@ def visible_pixel(point: NDArray, frame: RGBDFrame, tolerance_m: float = 0.015,
     if measured <= 0 or abs(measured - z) > max(tolerance_m, relative * z):
         return None
     return u, v
+
+
+def measured_point(frame: RGBDFrame, u: float, v: float) -> NDArray[np.float64] | None:
+    """The world point a capture measured at native pixel (u, v), or None without depth."""
+    col, row = int(u), int(v)
+    if not (0 <= row < frame.depth.shape[0] and 0 <= col < frame.depth.shape[1]):
+        return None
+    z = float(frame.depth[row, col])
+    if z <= 0:
+        return None
+    k = frame.intrinsics
+    cam = np.array([(col + 0.5 - k.cx) / k.fx * z, (row + 0.5 - k.cy) / k.fy * z, z])
+    return np.asarray(frame.pose[:3, :3], float) @ cam + np.asarray(frame.pose[:3, 3], float)
