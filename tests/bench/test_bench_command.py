@@ -97,3 +97,19 @@ def test_the_segment_gap_is_judged_on_the_papers_protocol_and_reports_both_score
     assert "segment (propagated)" not in rows
     checks = {name: passed for name, passed, _ in targets(list(rows.values()), None, None)}
     assert checks["laundry-pile: segment >= 0.25 below entropy"] is False
+
+
+def test_a_cell_that_stopped_by_itself_is_read_back_not_resumed(tmp_path):
+    """The segment baseline ends `no_target` after one reading per segment; a second bench
+    over the same directory must not resume it (a resumed baseline reads segments again)."""
+    from probefield.bench.grid import run_cells
+
+    record = tmp_path / "runs" / "tiny-test-segment-s0"
+    record.mkdir(parents=True)
+    stopped = {"status": "no_target", "interactions": 3, "miou": 0.5, "marker": "kept"}
+    (record / "metrics.json").write_text(json.dumps(stopped))
+    (record / "config.yaml").write_text("scene: tiny-test\n")
+    results = run_cells([Cell("tiny-test", "segment", 0, "poke")], tmp_path, interactions=30,
+                        workers=1, extra=[])
+    assert results[Cell("tiny-test", "segment", 0, "poke")]["marker"] == "kept"
+    assert json.loads((record / "metrics.json").read_text()) == stopped

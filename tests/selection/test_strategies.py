@@ -176,3 +176,19 @@ def test_a_plugin_can_add_a_strategy_by_name():
     assert strategy.choose({}, allowed, np.random.default_rng(0)) == (2, 3)
     with pytest.raises(ValueError, match=r"known: .*corner-plugin"):
         make_strategy("nope", registry=registry)
+
+
+def test_segments_read_before_a_resume_are_not_read_again():
+    view = two_boxes()
+    strategy = make_strategy("segment", clusters=3)
+    allowed = np.ones((60, 80), bool)
+    strategy.mark_read(view, [(20, 19), (70, 70)])  # a reading on the red box; one outside
+    rng = np.random.default_rng(0)
+    picks = []
+    while (pixel := strategy.choose(view, allowed, rng)) is not None:
+        picks.append(pixel)
+    assert picks, "the other segments are still to read"
+    assert not any(RED_BOX[0].start <= r < RED_BOX[0].stop and RED_BOX[1].start <= c
+                   < RED_BOX[1].stop for r, c in picks)
+    assert any(BLUE_BOX[0].start <= r < BLUE_BOX[0].stop and BLUE_BOX[1].start <= c
+               < BLUE_BOX[1].stop for r, c in picks)

@@ -59,6 +59,11 @@ def mode_for(scene: str, registry: Any) -> str:
                      f"{properties}")
 
 
+#: Statuses of runs that stopped by themselves before their interaction count (a confident
+#: map, nothing left to try: every segment of the baseline read); read back, not resumed.
+ENDED_EARLY = ("confident", "no_target")
+
+
 def cells(scenes: list[str], strategies: list[str], seeds: list[int], registry: Any
           ) -> list[Cell]:
     modes = {scene: mode_for(scene, registry) for scene in scenes}
@@ -77,7 +82,9 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
         metrics_path = record / "metrics.json"
         if metrics_path.exists():
             done = json.loads(metrics_path.read_text())
-            if done.get("status") != "running" and done.get("interactions", 0) >= interactions:
+            status = done.get("status")
+            if status in ENDED_EARLY or (status != "running"
+                                         and done.get("interactions", 0) >= interactions):
                 return cell, done
         if (record / "config.yaml").exists():  # a cell killed earlier: continue it
             command = _resume_command(record, interactions)

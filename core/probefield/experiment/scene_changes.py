@@ -17,11 +17,12 @@ from probefield.experiment.disturbance import DisturbanceDetector, depth_disagre
 from probefield.experiment.label_placement import anchor, reading_point, replay_labels
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.scan import capture_view, self_filtered
-from probefield.experiment.views import LoopView, visible_pixel
+from probefield.experiment.views import LoopView, project, visible_pixel
 from probefield.feasibility.mask import QueryMask
 from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.planned_robot import PlannedRobot
+from probefield.selection.strategies import SegmentStrategy
 from probefield_sdk import MotionFailed, Pose
 
 log = logging.getLogger(__name__)
@@ -130,9 +131,24 @@ class SceneChanges:
         for mode in self.modes:
             mode.queries = {v.keyframe: self._replayed_queries(v, entries, mode.id)
                             for v in self._query_views()}
+            if isinstance(mode.strategy, SegmentStrategy):
+                self._segments_read(mode, entries)
         if not self.entries:
             self.entries = list(entries)
             self.failures = Counter(e["reason"] for e in entries if not e["success"])
+
+    def _segments_read(self, mode: ActiveMode, entries: list[dict[str, Any]]) -> None:
+        """The segment baseline's bookkeeping after a resume or a re-scan: the segments
+        holding the mode's earlier interactions (tried or read) are done."""
+        view, width = self._query_views()[0], self.config.selection.width
+        step = view.step(width)
+        pixels = []
+        for entry in entries:
+            hit = project(reading_point(entry), view.frame) if entry["mode"] == mode.id else None
+            if hit is not None:
+                pixels.append((int(hit[1] / step), int(hit[0] / step)))
+        mode.strategy.mark_read({"rgb": view.small(view.frame.rgb, width),
+                                 "depth": view.small(view.frame.depth, width)}, pixels)
 
     def _replayed_queries(self, view: LoopView, entries: list[dict[str, Any]] | None = None,
                           mode_id: str | None = None) -> QueryMask:

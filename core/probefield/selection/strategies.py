@@ -8,7 +8,7 @@ pixel; feasibility and the query mask are decided by the caller, passed in as `a
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -265,6 +265,15 @@ class SegmentStrategy:
                 self.queried[int(segment)] = pixel
                 return pixel
         return None
+
+    def mark_read(self, view_maps: Mapping[str, NDArray], pixels: Iterable[Pixel]) -> None:
+        """Count the segments of `view_maps` holding `pixels` as queried: the readings taken
+        before a resume or a re-scan, so the baseline still reads each segment once."""
+        segments = self.segments_for(view_maps)
+        h, w = segments.shape
+        for row, col in pixels:
+            if 0 <= row < h and 0 <= col < w and segments[row, col] >= 0:
+                self.queried.setdefault(int(segments[row, col]), (row, col))
 
     def forget(self, row: int, col: int) -> None:
         """Let the segment of a pixel that turned out infeasible be queried again."""
