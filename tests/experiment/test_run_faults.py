@@ -76,12 +76,24 @@ def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
         if event.index == 1:
             _knock_over(backends[0], "rigid-box")
 
+    from probefield.experiment import scene_changes
+
+    replayed = []
+
+    def spy(trainer, views, modes, entries):
+        replayed.append([e["point"] for e in entries])
+        return replay(trainer, views, modes, entries)
+
+    replay = scene_changes.replay_labels
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(session_module.RunSession, "_backend", keep)
+        patch.setattr(scene_changes, "replay_labels", spy)
         metrics, _ = small_run(tmp_path / "run", interactions=3, on_event=on_event)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert metrics["rescans"] == 1
     assert [e["disturbance"] for e in entries] == [False, True, False]
+    # the re-scan put back the readings so far, the one it followed included
+    assert replayed == [[e["point"] for e in entries[:2]]]
 
 
 class _NoWrenchRobot:

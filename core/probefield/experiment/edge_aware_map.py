@@ -126,7 +126,7 @@ def fill_breaks(probabilities: NDArray, breaks: NDArray[np.bool_], valid: NDArra
     cut = np.zeros((h, w), bool)
     bh, bw = min(h, breaks.shape[0]), min(w, breaks.shape[1])
     cut[:bh, :bw] = breaks[:bh, :bw]
-    z = np.asarray(depth, dtype=np.float64)[:h, :w]
+    z = np.nan_to_num(np.asarray(depth, dtype=np.float64)[:h, :w], nan=0.0, posinf=0.0)
     measured = np.asarray(valid, dtype=bool) & (z > 0)
     donors, targets = measured & ~cut, measured & cut
     if not targets.any():

@@ -333,11 +333,20 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
         # a scene-changing mode trains on its label before the old keyframe goes
         timings["train_s"] = self._train(train_s / 2 if changes else 0.0)
         t0 = time.perf_counter()
+        surface = measured_point(view.frame, *view.native_pixel(*selection.pixel,
+                                                               c.selection.width))
         current = None
         if labelled:
             current = (selection.point, mode.head, float(label.value), float(label.confidence))
-        disturbed = (self._look_again(mode, index, current) if self.status == "running"
-                     else False)
+        # this interaction as a re-scan replays it (its entry is written after the look)
+        read = failure is None and label is not None
+        latest = {"mode": mode.id, "success": read, "reason":
+                  None if failure is None else failure[0], "point": selection.point.tolist(),
+                  "surface_point": None if surface is None else surface.tolist(),
+                  "label": {"value": float(label.value), "confidence": float(label.confidence)}
+                  if read else None}
+        disturbed = (self._look_again(mode, index, current, latest)
+                     if self.status == "running" else False)
         timings["return_s"] += time.perf_counter() - t0
         timings["train_s"] += self._train(train_s / 2 if changes else train_s)
         if self._mesh_stale:
@@ -346,8 +355,6 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
             self._mesh_stale = False
 
         t0 = time.perf_counter()
-        surface = measured_point(view.frame, *view.native_pixel(*selection.pixel,
-                                                               c.selection.width))
         entry = {
             "index": index + 1, "mode": mode.id, "property": mode.head.name,
             "view": selection.view, "keyframe": view.keyframe,

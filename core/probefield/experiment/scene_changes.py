@@ -78,9 +78,11 @@ class SceneChanges:
                 self.world.add_mesh("scene", self.mesh)
 
     def _look_again(self, mode: ActiveMode, index: int,
-                    current: tuple[np.ndarray, HeadSpec, float, float] | None) -> bool:
+                    current: tuple[np.ndarray, HeadSpec, float, float] | None,
+                    latest: dict[str, Any] | None = None) -> bool:
         """Capture the interaction view again: a new keyframe after a scene change, else
-        the disturbance test (and a re-scan when it fires)."""
+        the disturbance test (and a re-scan when it fires). `latest`: the interaction just
+        done, not yet in `entries`, which a re-scan replays with them."""
         view = self.views[0]
         if mode.parts.manifest.changes_scene:
             with self._timed("scan"):
@@ -109,7 +111,7 @@ class SceneChanges:
             return True
         self.rescans += 1
         self.on_phase(f"disturbance after interaction {index + 1}: re-scanning")
-        self._rescan()
+        self._rescan(latest)
         return True
 
     def _disagreement(self, frame: Any) -> float:
@@ -117,22 +119,26 @@ class SceneChanges:
             return depth_disagreement(self.trainer.field, self.views[0], frame,
                                       self.config.selection.width)
 
-    def _rescan(self) -> None:
-        """Forget the keyframes (keep the weights), scan again, put the labels back."""
+    def _rescan(self, latest: dict[str, Any] | None = None) -> None:
+        """Forget the keyframes (keep the weights), scan again, put the labels back (those
+        of `entries` and of `latest`)."""
         with self.trainer.lock:
             self.trainer.keyframes.frames.clear()
         # the scene changed: more than a resume's refit, the weights know the old scene
         self._scan_and_fit(max(REFIT_S, self.config.scan.geometry_s / 3))
-        self._replay(self.entries)
+        self._replay(self.entries, latest)
 
-    def _replay(self, entries: list[dict[str, Any]]) -> None:
-        """Labels back by their 3D points, and the tried points masked, on the new views."""
-        replay_labels(self.trainer, self.views, self.modes, entries)
+    def _replay(self, entries: list[dict[str, Any]], latest: dict[str, Any] | None = None
+                ) -> None:
+        """Labels back by their 3D points, and the tried points masked, on the new views;
+        `latest` (an interaction not yet in `entries`) with them."""
+        every = [*entries, *([latest] if latest is not None else [])]
+        replay_labels(self.trainer, self.views, self.modes, every)
         for mode in self.modes:
-            mode.queries = {v.keyframe: self._replayed_queries(v, entries, mode.id)
+            mode.queries = {v.keyframe: self._replayed_queries(v, every, mode.id)
                             for v in self._query_views()}
             if isinstance(mode.strategy, SegmentStrategy):
-                self._segments_read(mode, entries)
+                self._segments_read(mode, every)
         if not self.entries:
             self.entries = list(entries)
             self.failures = Counter(e["reason"] for e in entries if not e["success"])

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.experiment.label_placement import reading_point
 from probefield.experiment.metrics import continuous_errors, miou
 from probefield.experiment.scoring import truth_for_head
 from probefield.experiment.table_model import TableMasks
@@ -43,7 +44,7 @@ def readings_in_view(entries: Iterable[Mapping[str, Any]], mode_id: str, view: L
     for entry in entries:
         if entry["mode"] != mode_id or not entry["success"] or entry.get("label") is None:
             continue
-        pixel = project(np.asarray(entry["point"], dtype=float), view.frame)
+        pixel = project(reading_point(entry), view.frame)
         if pixel is not None:
             out[int(pixel[1] / step), int(pixel[0] / step)] = entry["label"]["value"]
     return out
