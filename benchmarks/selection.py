@@ -31,7 +31,7 @@ from probefield.plugin_host import load_plugins
 from probefield.selection.entropy_selector import normalised_entropy
 from probefield.selection.selection_step import select_target
 from probefield.selection.strategies import make_strategy
-from probefield.selection.table_prior import TABLE_MARGIN_M
+from probefield.selection.table_prior import above_table
 from probefield.sim.factory import make_sim_robot
 from probefield_sdk import Pose
 from probefield_sdk.mode_parts import build_mode
@@ -83,7 +83,7 @@ def main() -> None:
         probs = diffuse_within(view.probabilities["rigidity"], breaks, view.valid,
                                REFINE_ITERATIONS)
         probs = fill_breaks(probs, breaks, view.valid, frames[0].depth[::4, ::4],
-                            np.nan_to_num(maps.height, nan=-1.0) > TABLE_MARGIN_M)
+                            above_table(maps.height))
         chosen = select_target(maps, {"entropy": normalised_entropy(probs),
                                       "rgb": view.colour, "depth": view.depth},
                                strategy, feasibility, query, kinematics, world, q_now,

@@ -333,33 +333,15 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
         # a scene-changing mode trains on its label before the old keyframe goes
         timings["train_s"] = self._train(train_s / 2 if changes else 0.0)
         t0 = time.perf_counter()
-        surface = measured_point(view.frame, *view.native_pixel(*selection.pixel,
-                                                               c.selection.width))
-        current = None
-        if labelled:
-            current = (selection.point, mode.head, float(label.value), float(label.confidence))
-        # this interaction as a re-scan replays it (its entry is written after the look)
-        read = failure is None and label is not None
-        latest = {"mode": mode.id, "success": read, "reason":
-                  None if failure is None else failure[0], "point": selection.point.tolist(),
-                  "surface_point": None if surface is None else surface.tolist(),
-                  "label": {"value": float(label.value), "confidence": float(label.confidence)}
-                  if read else None}
-        disturbed = (self._look_again(mode, index, current, latest)
-                     if self.status == "running" else False)
-        timings["return_s"] += time.perf_counter() - t0
-        timings["train_s"] += self._train(train_s / 2 if changes else train_s)
-        if self._mesh_stale:
-            with self._timed("mesh"):
-                self._update_mesh()
-            self._mesh_stale = False
-
-        t0 = time.perf_counter()
+        native = view.native_pixel(*selection.pixel, c.selection.width)
+        surface = measured_point(view.frame, *native)
+        # the entry before the look again, which replays it after a re-scan; the trace,
+        # the disturbance and the metrics are filled in as they come
         entry = {
             "index": index + 1, "mode": mode.id, "property": mode.head.name,
             "view": selection.view, "keyframe": view.keyframe,
             "pixel": list(selection.pixel),
-            "pixel_native": list(view.native_pixel(*selection.pixel, c.selection.width)),
+            "pixel_native": list(native),
             "point": selection.point.tolist(), "normal": selection.normal.tolist(),
             "surface_point": None if surface is None else surface.tolist(),
             "score": selection.score, "candidates": selection.candidates,
@@ -369,11 +351,21 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
             "label": None if label is None or failure is not None else {
                 "value": label.value, "name": label_name(mode.parts, label.value),
                 "confidence": label.confidence, "detail": label.detail},
-            "labelled_keyframes": labelled, "disturbance": disturbed,
-            "reading": trace.summary() if trace is not None else None,
-            "trace_file": self.record.write_trace(index + 1, trace.channels)
-            if trace is not None else None,
+            "labelled_keyframes": labelled, "disturbance": False,
+            "reading": trace.summary() if trace is not None else None, "trace_file": None,
         }
+        if self.status == "running":
+            entry["disturbance"] = self._look_again(mode, index, entry)
+        timings["return_s"] += time.perf_counter() - t0
+        timings["train_s"] += self._train(train_s / 2 if changes else train_s)
+        if self._mesh_stale:
+            with self._timed("mesh"):
+                self._update_mesh()
+            self._mesh_stale = False
+
+        t0 = time.perf_counter()
+        if trace is not None:
+            entry["trace_file"] = self.record.write_trace(index + 1, trace.channels)
         point, rendered = self._curve_point(index + 1, latest=entry)
         entry["metrics"] = {k: v for k, v in point.items() if k not in ("interactions",)}
         self.curve.append(point)

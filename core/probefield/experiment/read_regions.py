@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from probefield.experiment.edge_aware_map import surface_breaks
 from probefield.experiment.frame_cache import FrameCache
-from probefield.experiment.views import LoopView, visible_pixel
+from probefield.experiment.views import LoopView
 
 _SURFACES: FrameCache[NDArray[np.int32]] = FrameCache()
 #: A reading chosen on a step pixel reads the surface most of its neighbours within this
@@ -63,13 +63,11 @@ def unread_surfaces(view: LoopView, width: int, measured: NDArray | None,
     """Map pixels not on a surface that holds one of the `measured` points (N, 3) visible
     in this view."""
     surfaces = depth_surfaces(view, width, table)
-    step = view.step(width)
     read = set()
     for point in [] if measured is None else np.asarray(measured, dtype=float):
-        pixel = visible_pixel(point, view.frame)
-        if pixel is None:
-            continue
-        read.add(surface_at(surfaces, int(pixel[1] // step), int(pixel[0] // step)))
+        pixel = view.selection_pixel(point, width)
+        if pixel is not None:
+            read.add(surface_at(surfaces, *pixel))
     read.discard(0)
     return ~np.isin(surfaces, list(read))
 

@@ -90,8 +90,8 @@ class RunBookkeeping:
         for mode in self.modes:  # the segment baseline also as the paper scored it
             if isinstance(mode.strategy, SegmentStrategy) and mode.head.name in scores:
                 scores[mode.head.name].update(propagated_scores(
-                    mode.strategy, view, maps.rgb, maps.depth,
-                    [*self.entries, *([latest] if latest else [])], mode.id,
+                    mode.strategy, view, [*self.entries, *([latest] if latest else [])],
+                    mode.id,
                     mode.head, self.scene, width, self.table.frame_masks(view.frame,
                                                                          view.step(width)),
                     self.table_classes.get(mode.head.name)))
@@ -129,7 +129,6 @@ class RunBookkeeping:
         return self.strips.write(name or f"{index:04d}",
                                  f"#{index} {mode.id}" if name is None else name,
                                  mode.head, maps, after, pixel)
-
 
     def _finish(self) -> None:
         """Held-out scores, meshes, montage and the final metrics (also after Ctrl-C)."""

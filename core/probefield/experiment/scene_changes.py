@@ -17,9 +17,9 @@ from probefield.experiment.disturbance import DisturbanceDetector, depth_disagre
 from probefield.experiment.label_placement import anchor, reading_point, replay_labels
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.scan import capture_view, self_filtered
-from probefield.experiment.views import LoopView, project, visible_pixel
+from probefield.experiment.segment_baseline import segment_images
+from probefield.experiment.views import LoopView
 from probefield.feasibility.mask import QueryMask
-from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.selection.strategies import SegmentStrategy
@@ -77,12 +77,10 @@ class SceneChanges:
             if self.mesh is not None:
                 self.world.add_mesh("scene", self.mesh)
 
-    def _look_again(self, mode: ActiveMode, index: int,
-                    current: tuple[np.ndarray, HeadSpec, float, float] | None,
-                    latest: dict[str, Any] | None = None) -> bool:
+    def _look_again(self, mode: ActiveMode, index: int, latest: dict[str, Any]) -> bool:
         """Capture the interaction view again: a new keyframe after a scene change, else
-        the disturbance test (and a re-scan when it fires). `latest`: the interaction just
-        done, not yet in `entries`, which a re-scan replays with them."""
+        the disturbance test (and a re-scan when it fires). `latest`: the entry of the
+        interaction just done, not yet in `entries`, put back with them."""
         view = self.views[0]
         if mode.parts.manifest.changes_scene:
             with self._timed("scan"):
@@ -94,10 +92,11 @@ class SceneChanges:
                 self._label_table()
                 if self.config.training.keep_labels_after_change:
                     replay_labels(self.trainer, self.views, self.modes, self.entries)
-                    if current is not None:
-                        point, head, value, confidence = current
-                        target = int(value) if head.kind == "categorical" else value
-                        anchor(self.trainer, self.views, point, head.name, target, confidence)
+                    if latest["labelled_keyframes"]:
+                        value = latest["label"]["value"]
+                        target = int(value) if mode.head.kind == "categorical" else float(value)
+                        anchor(self.trainer, self.views, np.asarray(latest["point"]),
+                               mode.head.name, target, float(latest["label"]["confidence"]))
             self._mesh_stale = True  # rebuilt once the field has trained on the new frame
             return False
         if not self.config.disturbance.enabled:
@@ -147,26 +146,18 @@ class SceneChanges:
         """The segment baseline's bookkeeping after a resume or a re-scan: the segments
         holding the mode's earlier interactions (tried or read) are done."""
         view, width = self._query_views()[0], self.config.selection.width
-        step = view.step(width)
-        pixels = []
-        for entry in entries:
-            hit = project(reading_point(entry), view.frame) if entry["mode"] == mode.id else None
-            if hit is not None:
-                pixels.append((int(hit[1] / step), int(hit[0] / step)))
-        mode.strategy.mark_read({"rgb": view.small(view.frame.rgb, width),
-                                 "depth": view.small(view.frame.depth, width)}, pixels)
+        pixels = [view.selection_pixel(reading_point(e), width, visible=False)
+                  for e in entries if e["mode"] == mode.id]
+        mode.strategy.mark_read(segment_images(view, width), [p for p in pixels if p is not None])
 
     def _replayed_queries(self, view: LoopView, entries: list[dict[str, Any]] | None = None,
                           mode_id: str | None = None) -> QueryMask:
         """A fresh query mask of `view` with the points already tried masked."""
-        width = self.config.selection.width
         query = self._new_query(view)
-        step = view.step(width)
         for entry in entries if entries is not None else self.entries:
             if mode_id is not None and entry["mode"] != mode_id:
                 continue
-            pixel = visible_pixel(reading_point(entry), view.frame)
+            pixel = view.selection_pixel(reading_point(entry), self.config.selection.width)
             if pixel is not None:
-                query.mark(int(pixel[1] / step), int(pixel[0] / step),
-                           entry["reason"] or "tried", 2)
+                query.mark(*pixel, entry["reason"] or "tried", 2)
         return query

@@ -22,7 +22,7 @@ from probefield.experiment.label_placement import reading_point
 from probefield.experiment.metrics import continuous_errors, miou
 from probefield.experiment.scoring import truth_for_head
 from probefield.experiment.table_model import TableMasks
-from probefield.experiment.views import LoopView, project
+from probefield.experiment.views import LoopView
 from probefield.field.heads import HeadSpec
 from probefield.scenes.schema import Scene
 from probefield.selection.strategies import SegmentStrategy, propagate
@@ -39,15 +39,21 @@ def readings_in_view(entries: Iterable[Mapping[str, Any]], mode_id: str, view: L
     (nowhere if outside the image). No depth check: a young field's surface can sit a few
     centimetres off the measured one, and the reading still belongs to its pixel.
     """
-    step = view.step(width)
     out: dict[Pixel, Any] = {}
     for entry in entries:
         if entry["mode"] != mode_id or not entry["success"] or entry.get("label") is None:
             continue
-        pixel = project(reading_point(entry), view.frame)
+        pixel = view.selection_pixel(reading_point(entry), width, visible=False)
         if pixel is not None:
-            out[int(pixel[1] / step), int(pixel[0] / step)] = entry["label"]["value"]
+            out[pixel] = entry["label"]["value"]
     return out
+
+
+def segment_images(view: LoopView, width: int) -> dict[str, NDArray]:
+    """The images the segment strategy segments `view` by, as its choices see them
+    (`ViewMaps.strategy_maps`), so its segments and bookkeeping stay the same."""
+    return {"rgb": view.small(view.frame.rgb, width),
+            "depth": view.small(view.frame.depth, width)}
 
 
 def propagated_map(segments: NDArray[np.int32], readings: Mapping[Pixel, Any],
@@ -65,7 +71,7 @@ def propagated_map(segments: NDArray[np.int32], readings: Mapping[Pixel, Any],
     return labels
 
 
-def propagated_scores(strategy: SegmentStrategy, view: LoopView, rgb: NDArray, depth: NDArray,
+def propagated_scores(strategy: SegmentStrategy, view: LoopView,
                       entries: Iterable[Mapping[str, Any]], mode_id: str, spec: HeadSpec,
                       scene: Scene, width: int, table: TableMasks | None = None,
                       table_class: int | None = None) -> dict[str, float]:
@@ -76,7 +82,7 @@ def propagated_scores(strategy: SegmentStrategy, view: LoopView, rgb: NDArray, d
     truth = truth_for_head(scene, spec, view.truth, view.step(width))
     if truth is None:
         return {}
-    segments = strategy.segments_for({"rgb": rgb, "depth": depth})
+    segments = strategy.segments_for(segment_images(view, width))
     labels = propagated_map(segments, readings_in_view(entries, mode_id, view, width), spec,
                             table, table_class)
     if spec.kind == "categorical":

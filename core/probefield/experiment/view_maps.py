@@ -23,7 +23,7 @@ from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
 from probefield.field.network import PropertyField
 from probefield.field.views import RenderedView, render_view
-from probefield.selection.table_prior import TABLE_MARGIN_M, restrict_table_class, table_plane
+from probefield.selection.table_prior import above_table, restrict_table_class, table_plane
 from probefield_sdk import SurfaceMaps
 
 #: Distance (m) over which a measurement of a continuous property is trusted to spread.
@@ -157,8 +157,7 @@ def head_maps(rendered: RenderedView, spec: HeadSpec, heights: NDArray,
         if breaks is not None and refine_iterations > 0:
             probs = diffuse_within(probs, breaks, valid, refine_iterations)
             if depth is not None:
-                side = off_table if off_table is not None else heights > TABLE_MARGIN_M
-                probs = fill_breaks(probs, breaks, valid, depth, side)
+                probs = fill_breaks(probs, breaks, valid, depth, above_table(heights, off_table))
         if table_class is not None:
             probs, entropy = restrict_table_class(probs, heights, table_class, plane=plane,
                                                   off_table=off_table)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.robot.rgbd import RGBDFrame, back_project
 
 
 @dataclass
@@ -39,6 +39,16 @@ class LoopView:
     def small(self, image: NDArray, width: int) -> NDArray:
         step = self.step(width)
         return image[::step, ::step]
+
+    def selection_pixel(self, point: NDArray, width: int, visible: bool = True
+                        ) -> tuple[int, int] | None:
+        """(row, col) at selection resolution where a world point shows in this capture;
+        None outside it, or (`visible`) where the capture's depth says it is hidden."""
+        hit = visible_pixel(point, self.frame) if visible else project(point, self.frame)
+        if hit is None:
+            return None
+        step = self.step(width)
+        return int(hit[1] / step), int(hit[0] / step)
 
     def native_pixel(self, row: int, col: int, width: int) -> tuple[float, float]:
         """(u, v) in native continuous pixel coordinates of a selection pixel's centre."""
@@ -81,9 +91,8 @@ def measured_point(frame: RGBDFrame, u: float, v: float) -> NDArray[np.float64] 
     col, row = int(u), int(v)
     if not (0 <= row < frame.depth.shape[0] and 0 <= col < frame.depth.shape[1]):
         return None
-    z = float(frame.depth[row, col])
-    if z <= 0:
+    if frame.depth[row, col] <= 0:
         return None
-    k = frame.intrinsics
-    cam = np.array([(col + 0.5 - k.cx) / k.fx * z, (row + 0.5 - k.cy) / k.fy * z, z])
-    return np.asarray(frame.pose[:3, :3], float) @ cam + np.asarray(frame.pose[:3, 3], float)
+    k = frame.intrinsics  # the one pixel as an image of its own: its centre moves to 0
+    return back_project(frame.depth[row : row + 1, col : col + 1], frame.pose,
+                        (k.fx, k.fy, k.cx - col, k.cy - row))[0, 0]

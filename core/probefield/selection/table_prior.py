@@ -15,6 +15,15 @@ from numpy.typing import NDArray
 TABLE_MARGIN_M = 0.01
 
 
+def above_table(heights: NDArray, off_table: NDArray[np.bool_] | None = None,
+                margin: float = TABLE_MARGIN_M) -> NDArray[np.bool_]:
+    """Where the table is ruled out: `off_table` where given (the table model's verdict),
+    else higher than `margin` above the top (unknown heights, NaN, are not)."""
+    if off_table is not None:
+        return np.asarray(off_table, dtype=bool)
+    return np.nan_to_num(heights, nan=-np.inf) > margin
+
+
 def restrict_table_class(
     probabilities: NDArray, heights: NDArray, table_class: int,
     margin: float = TABLE_MARGIN_M, *, plane: NDArray[np.bool_] | None = None,
@@ -31,8 +40,7 @@ def restrict_table_class(
     it out on flat things of another colour).
     """
     p = np.array(probabilities, dtype=float)
-    known = np.nan_to_num(heights, nan=-np.inf)
-    above = known > margin if off_table is None else np.asarray(off_table, dtype=bool)
+    above = above_table(heights, off_table, margin)
     p[above, table_class] = 0.0
     if plane is not None:
         on_plane = np.asarray(plane, dtype=bool) & ~above
