@@ -131,6 +131,24 @@ def test_continuous_head_learns_values_and_is_uncertain_away_from_labels(views):
     assert view.uncertainty["stiffness"][v, u] < np.median(view.uncertainty["stiffness"][far])
 
 
+def test_continuous_value_holds_at_its_label_while_geometry_keeps_training(views):
+    """The value rides on features the depth loss keeps moving: a map read at any moment
+    (the force check renders it when the run ends) must still give the measured value.
+    With labels every 5th step, as categorical heads have them, it swung 291-394."""
+    frames, _, owner = views
+    head = HeadSpec("stiffness", "continuous", unit="N/m", minimum=0.0, maximum=2000.0)
+    trainer = make_trainer(frames, heads=[head])
+    trainer.train(iterations=150)
+    u, v = centre_pixel(owner[0] == 0)
+    trainer.add_label(0, u, v, "stiffness", 300.0)
+    trainer.train(iterations=200)
+    read = []
+    for _ in range(6):
+        trainer.train(iterations=40)
+        read.append(float(rendered(trainer, frames[0]).values["stiffness"][v, u]))
+    assert max(abs(r - 300.0) for r in read) < 40.0, read
+
+
 def test_rendering_has_the_requested_shape_on_the_cpu(views, labelled):
     frames, _, _ = views
     view = render_view(labelled.field, frames[0].pose, 40, 30,

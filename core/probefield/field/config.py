@@ -59,6 +59,12 @@ class TrainingConfig(_Model):
         40, ge=0, description="After a new label, semantic loss every iteration this long..."
     )
     label_every: int = Field(5, ge=1, description="...then every this many iterations.")
+    continuous_label_every: int = Field(
+        1, ge=1, description="Once a continuous head has a label, semantic loss every this "
+        "many iterations instead. Its value rides on features the geometry keeps moving; "
+        "corrected every 5th step, the heavy box's rendered profile swung by +-2 N from one "
+        "100 steps to the next (mean error 0.17-0.32), every step 0.06-0.10.",
+    )
     pixels_per_label: int = Field(10, ge=1, description="Pixels sampled around each label.")
     mask_pixels: int = Field(
         16, ge=1, description="Pixels drawn from each mask label per label step; few, so a "

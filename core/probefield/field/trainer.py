@@ -77,6 +77,7 @@ class FieldTrainer:
         self.downsample = downsample
         self.iteration = 0
         self.last_label_iteration = -(10**9)
+        self._continuous_labels = False  # switches to `continuous_label_every`
         self.lock = threading.RLock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -151,7 +152,7 @@ class FieldTrainer:
                 raise ValueError(f"pixel ({u}, {v}) of keyframe {keyframe} has no valid depth")
             label = PixelLabel(keyframe, su, sv, head, float(target), float(confidence))
             kf.labels.append(label)
-            self.last_label_iteration = self.iteration
+            self._labelled(spec)
             return label
 
     def add_mask_label(self, keyframe: int, mask: np.ndarray, head: str, target: float,
@@ -170,8 +171,12 @@ class FieldTrainer:
                                  f"{keyframe}'s training resolution")
             label = MaskLabel(keyframe, torch.nonzero(m), head, float(target), float(confidence))
             kf.masks.append(label)
-            self.last_label_iteration = self.iteration
+            self._labelled(spec)
             return label
+
+    def _labelled(self, spec: HeadSpec) -> None:
+        self.last_label_iteration = self.iteration
+        self._continuous_labels |= spec.kind == "continuous"
 
     def _spec(self, head: str) -> HeadSpec:
         if head not in self.heads:
@@ -188,7 +193,8 @@ class FieldTrainer:
     def _label_step(self) -> bool:
         t = self.config.training
         since = self.iteration - self.last_label_iteration
-        return since < t.dense_label_iterations or self.iteration % t.label_every == 0
+        every = t.continuous_label_every if self._continuous_labels else t.label_every
+        return since < t.dense_label_iterations or self.iteration % every == 0
 
     def _batch(self, window: list[Keyframe], with_labels: bool) -> _Batch:
         t = self.config.training
