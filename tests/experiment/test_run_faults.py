@@ -126,6 +126,7 @@ def test_unknown_names_exit_2_with_the_known_ones(run_cli, tmp_path, flag, value
                      "tiny-test" if flag != "--scene" else "0")
     assert result.code == 2, result.stderr
     assert expected in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()  # refused before a record was made
 
 
 def test_a_used_output_folder_is_refused(run_cli, tmp_path):

@@ -137,6 +137,7 @@ class RunSession:
         self.config = config
         self.record = record
         self.resume = resume
+        self._checked: tuple[LoadedScene, Any] | None = None
 
     @classmethod
     def prepare(cls, *, config_file: str | Path | None = None,
@@ -156,10 +157,13 @@ class RunSession:
             return cls(config, record, resume=True)
         config_file, overrides = _cell_given_as_config(config_file, overrides)
         config = load_run_config(config_file, **overrides)
-        if config.robot == "franka":
-            load_cell(config)  # a bad real.yaml is refused before the record exists
+        # An unknown scene, mode or strategy (or a bad real.yaml) is refused before the
+        # record exists, so a typo leaves no half-made folder behind to clean up.
+        session = cls(config, None, resume=False)
+        session._inputs()
         root = Path(out) if out is not None else default_out_dir(_named(config))
-        return cls(config, RunRecord.create(root, dump_run_config(config)), resume=False)
+        session.record = RunRecord.create(root, dump_run_config(config))
+        return session
 
     def describe(self) -> str:
         c = self.config
@@ -238,6 +242,8 @@ class RunSession:
 
     def _inputs(self) -> tuple[LoadedScene, Any]:
         """The scene (the real cell's, on the Franka) and the plugin registry, checked."""
+        if self._checked is not None:
+            return self._checked
         c = self.config
         if c.robot == "franka":
             source = Path(c.franka) if isinstance(c.franka, str) else Path.cwd()
@@ -259,7 +265,8 @@ class RunSession:
         if c.strategy not in known_strategies(registry):
             raise SessionError(f"unknown strategy {c.strategy!r}; known: "
                                f"{', '.join(known_strategies(registry))}")
-        return loaded, registry
+        self._checked = (loaded, registry)
+        return self._checked
 
     def _backend(self, loaded: Any, registry: Any, sensing: bool = True) -> Any:
         if self.config.robot == "franka":
