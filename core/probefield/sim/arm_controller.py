@@ -56,6 +56,13 @@ class ArmController:
         self._mass = np.zeros((model.nv, model.nv))
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
+        # Per-step constants, made once: a guarded move calls impedance_step a thousand
+        # times a simulated second, and rebuilding them was a third of its Python time.
+        self._arm_block = np.ix_(arm.dofs, arm.dofs)
+        self._eye6 = 1e-4 * np.eye(6)
+        self._eye_arm = np.eye(len(arm.dofs))
+        self._still = np.zeros(6)
+        self._gains: dict[float, NDArray] = {}
 
     def q(self, data: mujoco.MjData) -> NDArray:
         return data.qpos[self.arm.qpos].copy()
@@ -65,7 +72,7 @@ class ArmController:
 
     def _arm_mass(self, data: mujoco.MjData) -> NDArray:
         mujoco.mj_fullM(self.model, data, self._mass)
-        return self._mass[np.ix_(self.arm.dofs, self.arm.dofs)]
+        return self._mass[self._arm_block]
 
     def _apply(self, data: mujoco.MjData, torque: NDArray) -> None:
         torque = torque + data.qfrc_bias[self.arm.dofs]
@@ -93,7 +100,7 @@ class ArmController:
         first contact instead of the gradual rise a guarded move relies on.
         """
         jac = self.tool_jacobian(data, body)
-        dq = self.dq(data)
+        q, dq = self.q(data), self.dq(data)
         twist = jac @ dq
         x = data.xpos[body]
         rot = data.xmat[body].reshape(3, 3)
@@ -101,18 +108,17 @@ class ArmController:
         quat_err = np.zeros(4)
         mujoco.mju_mat2Quat(quat_err, (r_ref @ rot.T).ravel())
         mujoco.mju_quat2Vel(err_rot, quat_err, 1.0)
-        mass = self._arm_mass(data)
-        lam = np.linalg.inv(jac @ np.linalg.solve(mass, jac.T) + 1e-4 * np.eye(6))
-        k = np.array([stiffness] * 3 + [ROT_STIFFNESS] * 3)
+        m_inv_jt = np.linalg.solve(self._arm_mass(data), jac.T)
+        lam = np.linalg.inv(jac @ m_inv_jt + self._eye6)
+        k = self._gains.get(stiffness)
+        if k is None:
+            k = self._gains[stiffness] = np.array([stiffness] * 3 + [ROT_STIFFNESS] * 3)
         d = 2.0 * np.sqrt(k * np.maximum(np.diag(lam), 1e-3))
-        target_twist = np.zeros(6) if v_ref is None else np.concatenate([v_ref, np.zeros(3)])
+        target_twist = self._still if v_ref is None else np.concatenate([v_ref, self._still[3:]])
         wrench = k * np.concatenate([x_ref - x, err_rot]) + d * (target_twist - twist)
         torque = jac.T @ wrench
-        jbar = np.linalg.solve(mass, jac.T) @ lam
-        null = np.eye(len(dq)) - jac.T @ jbar.T
-        posture_torque = NULL_STIFFNESS * (posture - self.q(data)) - 2 * np.sqrt(
-            NULL_STIFFNESS
-        ) * dq
+        null = self._eye_arm - jac.T @ (m_inv_jt @ lam).T
+        posture_torque = NULL_STIFFNESS * (posture - q) - 2 * np.sqrt(NULL_STIFFNESS) * dq
         self._apply(data, torque + null @ posture_torque)
 
 
