@@ -117,14 +117,20 @@ def test_single_frame_mode_forgets_history_but_keeps_what_labels_taught(views, l
     assert np.mean(after[objects] == before[objects]) > 0.8
 
 
-def test_continuous_head_learns_values_and_is_uncertain_away_from_labels(views):
-    frames, _, owner = views
+def stiffness_labelled_300(frames, owner):
+    """A continuous head with one 300 N/m label at the centre of object 0, trained on it."""
     head = HeadSpec("stiffness", "continuous", unit="N/m", minimum=0.0, maximum=2000.0)
     trainer = make_trainer(frames, heads=[head])
     trainer.train(iterations=150)
     u, v = centre_pixel(owner[0] == 0)
     trainer.add_label(0, u, v, "stiffness", 300.0)
     trainer.train(iterations=200)
+    return trainer, u, v
+
+
+def test_continuous_head_learns_values_and_is_uncertain_away_from_labels(views):
+    frames, _, owner = views
+    trainer, u, v = stiffness_labelled_300(frames, owner)
     view = rendered(trainer, frames[0])
     assert view.values["stiffness"][v, u] == pytest.approx(300.0, abs=60.0)
     far = (owner[0] == 1) & view.valid
@@ -136,12 +142,7 @@ def test_continuous_value_holds_at_its_label_while_geometry_keeps_training(views
     (the force check renders it when the run ends) must still give the measured value.
     With labels every 5th step, as categorical heads have them, it swung 291-394."""
     frames, _, owner = views
-    head = HeadSpec("stiffness", "continuous", unit="N/m", minimum=0.0, maximum=2000.0)
-    trainer = make_trainer(frames, heads=[head])
-    trainer.train(iterations=150)
-    u, v = centre_pixel(owner[0] == 0)
-    trainer.add_label(0, u, v, "stiffness", 300.0)
-    trainer.train(iterations=200)
+    trainer, u, v = stiffness_labelled_300(frames, owner)
     read = []
     for _ in range(6):
         trainer.train(iterations=40)
