@@ -56,13 +56,11 @@ class ArmController:
         self._mass = np.zeros((model.nv, model.nv))
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
-        # Per-step constants, made once: a guarded move calls impedance_step a thousand
-        # times a simulated second, and rebuilding them was a third of its Python time.
+        # Made once: a guarded move calls impedance_step a thousand times a simulated second
         self._arm_block = np.ix_(arm.dofs, arm.dofs)
         self._eye6 = 1e-4 * np.eye(6)
         self._eye_arm = np.eye(len(arm.dofs))
-        self._still = np.zeros(6)
-        self._gains: dict[float, NDArray] = {}
+        self._no_twist = np.zeros(6)
 
     def q(self, data: mujoco.MjData) -> NDArray:
         return data.qpos[self.arm.qpos].copy()
@@ -110,11 +108,9 @@ class ArmController:
         mujoco.mju_quat2Vel(err_rot, quat_err, 1.0)
         m_inv_jt = np.linalg.solve(self._arm_mass(data), jac.T)
         lam = np.linalg.inv(jac @ m_inv_jt + self._eye6)
-        k = self._gains.get(stiffness)
-        if k is None:
-            k = self._gains[stiffness] = np.array([stiffness] * 3 + [ROT_STIFFNESS] * 3)
+        k = np.array([stiffness] * 3 + [ROT_STIFFNESS] * 3)
         d = 2.0 * np.sqrt(k * np.maximum(np.diag(lam), 1e-3))
-        target_twist = self._still if v_ref is None else np.concatenate([v_ref, self._still[3:]])
+        target_twist = self._no_twist if v_ref is None else np.concatenate([v_ref, np.zeros(3)])
         wrench = k * np.concatenate([x_ref - x, err_rot]) + d * (target_twist - twist)
         torque = jac.T @ wrench
         null = self._eye_arm - jac.T @ (m_inv_jt @ lam).T
