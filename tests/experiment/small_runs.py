@@ -20,3 +20,44 @@ def small_run(out: Path, on_event: Any = None, **overrides: Any) -> tuple[dict, 
 
     session = RunSession.prepare(overrides={**SMALL, **overrides}, out=out)
     return session.run(on_event=on_event), session
+
+
+#: The record of the default small run (`small_run` with SMALL, seed 0) as the test that
+#: pins it compares it: `python tests/experiment/small_runs.py --pin` rewrites it, which a
+#: change should do only when it means to change what the loop does.
+PINNED = Path(__file__).parent / "data" / "pinned_small_run.json"
+
+
+def pinned_view(root: Path) -> dict[str, Any]:
+    """What a refactoring of the loop must not move: where each interaction acted, what it
+    read and labelled, and the map's scores after it and at the end."""
+    import json
+
+    entries = [json.loads(line) for line in (root / "interactions.jsonl").read_text()
+               .splitlines()]
+    metrics = json.loads((root / "metrics.json").read_text())
+    keep = ("index", "mode", "pixel", "pixel_native", "point", "surface_point", "success",
+            "reason", "label", "labelled_keyframes")
+    return {
+        "interactions": [{**{k: e[k] for k in keep},
+                          "metrics": {k: v for k, v in e["metrics"].items() if k != "wall_s"}}
+                         for e in entries],
+        "final": {k: metrics[k] for k in ("status", "miou", "false_confidence", "heldout",
+                                          "noi_0.9")},
+    }
+
+
+if __name__ == "__main__":
+    import json
+    import shutil
+    import sys
+    import tempfile
+
+    if sys.argv[1:] != ["--pin"]:
+        sys.exit("usage: python tests/experiment/small_runs.py --pin")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "record"
+        small_run(out)
+        PINNED.write_text(json.dumps(pinned_view(out), indent=1, sort_keys=True) + "\n")
+        shutil.rmtree(out)
+    print(f"wrote {PINNED}")

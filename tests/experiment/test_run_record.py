@@ -158,3 +158,35 @@ def test_a_second_run_of_the_seed_gives_the_same_record_under_load(small_record,
     assert a["iteration"] == b["iteration"]
     for key, value in a["field"].items():
         assert torch.equal(value, b["field"][key]), key
+
+
+def test_the_small_run_gives_the_pinned_record(small_record):
+    """A refactoring of the loop must not change what it does: the small run acts on the same
+    pixels, reads and labels the same and scores the same as the pinned record (regenerate
+    it with `python tests/experiment/small_runs.py --pin` only for an intended change)."""
+    from small_runs import PINNED, pinned_view
+
+    _, out = small_record
+    got = pinned_view(out)
+    want = json.loads(PINNED.read_text())
+    assert [e["pixel"] for e in got["interactions"]] == [e["pixel"] for e in
+                                                         want["interactions"]]
+    assert [(e["label"] or {}).get("name") for e in got["interactions"]] == [
+        (e["label"] or {}).get("name") for e in want["interactions"]]
+    assert _same(got, want)
+
+
+def _same(got, want, path="record"):
+    """Equal, floats to 1e-9 relative (the pinned file went through JSON)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and set(got) == set(want), (path, set(got) ^ set(want))
+        return all(_same(got[k], want[k], f"{path}.{k}") for k in want)
+    if isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), path
+        return all(_same(g, w, f"{path}[{i}]") for i, (g, w) in
+                   enumerate(zip(got, want, strict=True)))
+    if isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12), (path, got, want)
+        return True
+    assert got == want, (path, got, want)
+    return True
