@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
+from probefield.camera.rgbd import back_project
+from probefield.camera.scan_view import project
 from probefield.experiment.run_config import load_run_config
 from probefield.experiment.scan import planning_models, scan_goals
-from probefield.experiment.views import project
 from probefield.plugin_host import shared_registry
-from probefield.robot.rgbd import back_project
 from probefield.scenes.loading import load_scene
 from probefield.sim.factory import make_sim_robot
 

@@ -15,9 +15,7 @@ import time
 import numpy as np
 import torch
 
-from probefield.experiment.edge_aware_map import diffuse_within, fill_breaks
 from probefield.experiment.run_config import SelectionConfig
-from probefield.experiment.view_maps import view_breaks
 from probefield.feasibility.mask import FeasibilityMask, QueryMask
 from probefield.feasibility.rules import OffBoundaries, OffTablePlane, ReachRule
 from probefield.field.config import preset
@@ -25,6 +23,8 @@ from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.field.views import render_view
+from probefield.maps.edge_aware_map import diffuse_within, fill_breaks
+from probefield.maps.view_maps import view_breaks
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
 from probefield.plugin_host import load_plugins

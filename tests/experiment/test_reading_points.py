@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from probefield.camera.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.scan_view import measured_point, visible_pixel
 from probefield.experiment.label_placement import reading_point
-from probefield.experiment.views import measured_point, visible_pixel
-from probefield.robot.rgbd import Intrinsics, RGBDFrame
 
 H, W = 48, 64
 

@@ -8,9 +8,9 @@ import pytest
 from small_runs import small_run
 
 from probefield.experiment.experimenter import FAILED_RADIUS_PX, Experimenter, RunRefused
-from probefield.experiment.record import RunRecord
 from probefield.experiment.run_config import load_run_config
 from probefield.plugin_host import shared_registry
+from probefield.record.run_record import RunRecord
 from probefield.scenes.loading import load_scene
 from probefield_sdk import SensorTimeout
 

@@ -10,8 +10,8 @@ import torch
 import trimesh
 import yaml
 
-from probefield.experiment.record import RunRecord
-from probefield.experiment.report import write_report
+from probefield.record.report import write_report
+from probefield.record.run_record import RunRecord
 from probefield.scenes.loading import load_scene
 
 

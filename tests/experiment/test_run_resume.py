@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from probefield.experiment.record import RunRecord
+from probefield.record.run_record import RunRecord
 
 FAST = ["--scene", "tiny-test", "--geometry-s", "8", "--train-s", "0.5", "--steps-per-second", "30",
         "--quiet"]

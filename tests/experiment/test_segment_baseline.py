@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from probefield.experiment.segment_baseline import propagated_map, readings_in_view
-from probefield.experiment.table_model import TableMasks
-from probefield.experiment.views import LoopView
+from probefield.camera.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.scan_view import ScanView
+from probefield.evaluation.segment_baseline import propagated_map, readings_in_view
+from probefield.experiment.label_placement import reading_point
 from probefield.field.heads import HeadSpec
-from probefield.robot.rgbd import Intrinsics, RGBDFrame
+from probefield.maps.table_model import TableMasks
 
 MATERIAL = HeadSpec("material", "categorical", ("table", "wool", "cotton"))
 STIFFNESS = HeadSpec("stiffness", "continuous", unit="N/m", minimum=0.0, maximum=1000.0)
@@ -45,14 +46,14 @@ def test_a_continuous_reading_spreads_its_value_and_leaves_nan_elsewhere():
     assert np.isnan(labels[5:15, 5:15]).all() and np.isnan(labels[20:]).all()
 
 
-def _view() -> LoopView:
+def _view() -> ScanView:
     depth = np.full((H * STEP, W * STEP), 0.5, np.float32)
     k = Intrinsics(W * STEP, H * STEP, 200.0, 200.0, W * STEP / 2, H * STEP / 2)
     frame = RGBDFrame(np.zeros((H * STEP, W * STEP, 3), np.uint8), depth, np.eye(4), k, 0.0)
-    return LoopView(np.zeros(7), frame, 0)
+    return ScanView(np.zeros(7), frame, 0)
 
 
-def _point(view: LoopView, row: int, col: int, z: float = 0.5) -> list[float]:
+def _point(view: ScanView, row: int, col: int, z: float = 0.5) -> list[float]:
     u, v = view.native_pixel(row, col, W)
     k = view.frame.intrinsics
     return [(u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z]
@@ -71,7 +72,9 @@ def test_readings_are_the_modes_successes_where_their_points_show_now():
         # outside this capture (read before a re-scan from elsewhere)
         {"mode": "spectro", "success": True, "label": label, "point": [5.0, 0.0, 0.5]},
     ]
-    assert readings_in_view(entries, "spectro", view, W) == {(8, 9): 1, (10, 30): 2}
+    readings = [(reading_point(e), e["label"]["value"]) for e in entries
+                if e["mode"] == "spectro" and e["success"]]
+    assert readings_in_view(readings, view, W) == {(8, 9): 1, (10, 30): 2}
 
 
 def test_a_segment_run_records_the_papers_score_beside_the_fields(tmp_path):
@@ -92,6 +95,6 @@ def test_a_segment_run_records_the_papers_score_beside_the_fields(tmp_path):
 
 
 def _entries(record):
-    from probefield.experiment.record import RunRecord
+    from probefield.record.run_record import RunRecord
 
     return list(RunRecord.open(record).interactions())

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from probefield.experiment.active_mode import entropy_options
-from probefield.experiment.view_maps import scheduled_weight
+from probefield.maps.view_maps import scheduled_weight
 from probefield.plugin_host import shared_registry
 from probefield_sdk.mode_parts import build_mode
 

@@ -15,8 +15,8 @@ from multiprocessing.connection import Client
 
 import numpy as np
 
+from probefield.camera.rgbd import Intrinsics
 from probefield.robot.franka.camera import CameraImage
-from probefield.robot.rgbd import Intrinsics
 from probefield_sdk import SensorFault
 
 #: A frame not rendered by then fails the capture (a hung server must not hang the test).

@@ -14,10 +14,9 @@ import pytest
 import yaml
 from world_queries import owner_image, project, top_centre
 
-from probefield.robot.rgbd import Intrinsics
 from probefield.scenes.loading import load_scene
 from probefield.scenes.schema import CameraSpec, DepthNoise
-from probefield.sim.camera import depth_noise
+from probefield.sim.camera import depth_noise, sim_intrinsics
 from probefield.sim.ground_truth import point_map
 from probefield.sim.scene_builder import OWNER_ROBOT, WRIST_CAMERA, build_world
 from probefield.sim.sim_robot import SimRobot
@@ -186,7 +185,7 @@ def test_unsupported_intrinsics_are_refused_by_name(
     tmp_path: Path, camera: dict, field: str
 ) -> None:
     with pytest.raises(ValueError, match=field):
-        Intrinsics.from_spec(CameraSpec(**camera))
+        sim_intrinsics(CameraSpec(**camera))
     scene = {**PROJECTION_SCENE, "camera": camera, "name": "bad-camera"}
     loaded = load_scene(write_scene(tmp_path, scene))
     with pytest.raises(ValueError, match=field):

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from world_queries import owner_image
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.camera.rgbd import RGBDFrame
 from probefield.scenes.loading import builtin_scene_names, load_scene
 from probefield.scenes.schema import CategoricalProperty, ContinuousProperty
 from probefield.sim.cloth import _cache_key, cache_dir

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.camera.rgbd import RGBDFrame
 from probefield.scenes.schema import Box, Cylinder, SceneObject
 from probefield.sim.ground_truth import pixel_owners
 from probefield.sim.scene_builder import SimWorld

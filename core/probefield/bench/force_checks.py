@@ -69,10 +69,10 @@ def heavy_box(out: Path, seed: int = 0, pushes: int = 3, threads: int = 2, **ove
     other runs had left torch at 1, on the same seed).
     """
     from probefield.experiment.experimenter import Experimenter, torch_threads
-    from probefield.experiment.record import RunRecord
     from probefield.experiment.run_config import dump_run_config, load_run_config
-    from probefield.experiment.view_maps import render_view_maps
+    from probefield.maps.view_maps import render_view_maps
     from probefield.plugin_host import shared_registry
+    from probefield.record.run_record import RunRecord
     from probefield.scenes.loading import load_scene
     from probefield.sim.factory import make_sim_robot
 

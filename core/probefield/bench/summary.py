@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from probefield.bench.grid import Cell
-from probefield.experiment.metrics import interactions_to
+from probefield.evaluation.metrics import interactions_to
 
 #: Targets of the bench (issue 7): mean over seeds, <= 30 interactions.
 MIOU_TARGETS = {"material-objects": 0.91, "laundry-pile": 0.89, "rigidity-mix": 0.91}

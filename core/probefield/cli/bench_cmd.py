@@ -159,7 +159,7 @@ def _time_demo(out: Path) -> float:
 def _write(out: Path, results, rows, force, checks, table: str, demo_wall, command: str,
            wall_s: float) -> None:
     from probefield.bench import summary
-    from probefield.experiment.record import atomic_write
+    from probefield.record.run_record import atomic_write
 
     images = []
     for scene in sorted({c.scene for c in results}):

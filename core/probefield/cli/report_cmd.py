@@ -17,8 +17,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from probefield.experiment.record import RecordError
-    from probefield.experiment.report import write_report
+    from probefield.record.report import write_report
+    from probefield.record.run_record import RecordError
 
     try:
         path = write_report(args.record, args.out)

@@ -72,13 +72,13 @@ def _overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from probefield.experiment.record import RecordError
     from probefield.experiment.session import (
         RunDeclined,
         RunSession,
         RunStopped,
         SessionError,
     )
+    from probefield.record.run_record import RecordError
 
     if args.dry_run:
         return dry_run(args)

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from probefield.experiment.views import LoopView
+from probefield.camera.rgbd import RGBDFrame
+from probefield.camera.scan_view import ScanView
 from probefield.field.network import PropertyField
 from probefield.field.views import render_view
-from probefield.robot.rgbd import RGBDFrame
 
 log = logging.getLogger(__name__)
 
@@ -27,7 +27,7 @@ TOLERANCE_M = 0.015
 TOLERANCE_RELATIVE = 0.03
 
 
-def depth_disagreement(field_net: PropertyField, view: LoopView, frame: RGBDFrame,
+def depth_disagreement(field_net: PropertyField, view: ScanView, frame: RGBDFrame,
                        width: int) -> float:
     """Of the pixels of `view` the map explained, the share a new `frame` contradicts.
 

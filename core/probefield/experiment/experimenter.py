@@ -27,6 +27,8 @@ from typing import Any
 import numpy as np
 import torch
 
+from probefield.camera.scan_view import ScanView, measured_point
+from probefield.evaluation.scoring import mean_uncertainty
 from probefield.experiment.active_mode import (
     ActiveMode,
     RunRefused,
@@ -38,24 +40,22 @@ from probefield.experiment.label_placement import (
     label_table,
     place_measurement,
 )
-from probefield.experiment.mesh_box import mesh_box
-from probefield.experiment.record import RunRecord
 from probefield.experiment.run_bookkeeping import RunBookkeeping
 from probefield.experiment.run_config import RunConfig
-from probefield.experiment.run_outputs import ImageStrips
 from probefield.experiment.scan import planning_models, scan
 from probefield.experiment.scene_changes import REFIT_S, SceneChanges
-from probefield.experiment.scoring import mean_uncertainty
-from probefield.experiment.table_model import TableModel
 from probefield.experiment.target_choice import TargetChoice
-from probefield.experiment.view_maps import ViewMaps
-from probefield.experiment.views import LoopView, measured_point
 from probefield.feasibility.mask import QueryMask
 from probefield.field.config import preset
 from probefield.field.geometry import extract_mesh
 from probefield.field.trainer import FieldTrainer
+from probefield.maps.mesh_box import mesh_box
+from probefield.maps.table_model import TableModel
+from probefield.maps.view_maps import ViewMaps
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import TransferCheck
+from probefield.record.run_outputs import ImageStrips
+from probefield.record.run_record import RunRecord
 from probefield.scenes.schema import Scene
 from probefield.selection.selection_step import Selection
 from probefield.selection.strategies import SegmentStrategy
@@ -130,7 +130,7 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
         field_config = preset(config.preset, device=config.device, threads=config.threads)
         self.trainer = FieldTrainer(field_config, heads, seed=config.seed)
         self.disturbance = DisturbanceDetector(config.disturbance.surge)
-        self.views: list[LoopView] = []
+        self.views: list[ScanView] = []
         self.table = TableModel(scene.table.height)  # its colour is learned from the scan
         self.mesh: Any = None
         self._mesh_stale = False
@@ -202,14 +202,14 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
             self._update_mesh()
         self.disturbance.calibrate(self._disagreement(self.views[0].frame))
 
-    def _query_views(self) -> list[LoopView]:
+    def _query_views(self) -> list[ScanView]:
         """The views targets are chosen in; the segment baseline segments the first only."""
         segment = any(isinstance(m.strategy, SegmentStrategy) for m in self.modes)
         if self.config.selection.views == "first" or segment:
             return self.views[:1]
         return list(self.views)
 
-    def _new_query(self, view: LoopView) -> QueryMask:
+    def _new_query(self, view: ScanView) -> QueryMask:
         """A query mask of `view` with the table (and what is too low to tell from it) out."""
         width = self.config.selection.width
         query = QueryMask(view.small_shape(width))
@@ -416,7 +416,7 @@ class Experimenter(TargetChoice, SceneChanges, RunBookkeeping):
         self.phase_s["train"] += elapsed
         return elapsed
 
-    def _add_labels(self, mode: ActiveMode, view: LoopView, selection: Selection,
+    def _add_labels(self, mode: ActiveMode, view: ScanView, selection: Selection,
                     value: float, confidence: float) -> list[int]:
         return place_measurement(self.trainer, self.views, mode, view, selection, value,
                                  confidence, self.config.selection.width,

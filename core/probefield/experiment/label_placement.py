@@ -16,17 +16,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.camera.scan_view import ScanView, visible_pixel
 from probefield.experiment.active_mode import ActiveMode
-from probefield.experiment.table_model import TableModel
-from probefield.experiment.views import LoopView, visible_pixel
 from probefield.field.trainer import FieldTrainer
+from probefield.maps.table_model import TableModel
 from probefield.selection.selection_step import Selection
 from probefield.selection.strategies import SegmentStrategy
 
 log = logging.getLogger(__name__)
 
 
-def label_table(trainer: FieldTrainer, views: Sequence[LoopView], table: TableModel,
+def label_table(trainer: FieldTrainer, views: Sequence[ScanView], table: TableModel,
                 modes: Iterable[ActiveMode], confidence: float) -> None:
     """The table model knows the table top: label it as each head's background, at a low
     weight (`training.table_confidence`) so it cannot outvote a measurement."""
@@ -44,7 +44,7 @@ def label_table(trainer: FieldTrainer, views: Sequence[LoopView], table: TableMo
                     continue
 
 
-def anchor(trainer: FieldTrainer, views: Sequence[LoopView], point: np.ndarray, head: str,
+def anchor(trainer: FieldTrainer, views: Sequence[ScanView], point: np.ndarray, head: str,
            target: float, confidence: float,
            skip: frozenset[int] | set[int] = frozenset()) -> list[int]:
     """Label `point` on every view (but `skip`) whose measured depth shows it; the
@@ -64,8 +64,8 @@ def anchor(trainer: FieldTrainer, views: Sequence[LoopView], point: np.ndarray, 
     return out
 
 
-def place_measurement(trainer: FieldTrainer, views: Sequence[LoopView], mode: ActiveMode,
-                      view: LoopView, selection: Selection, value: float, confidence: float,
+def place_measurement(trainer: FieldTrainer, views: Sequence[ScanView], mode: ActiveMode,
+                      view: ScanView, selection: Selection, value: float, confidence: float,
                       width: int, all_views: bool) -> list[int]:
     """The measurement at its pixel, on the other views that see its point (`all_views`),
     and (for the segment baseline) over its whole segment; the keyframes labelled."""
@@ -108,7 +108,7 @@ def reading_point(entry: dict[str, Any]) -> NDArray[np.float64]:
     return np.asarray(point if point is not None else entry["point"], dtype=float)
 
 
-def replay_labels(trainer: FieldTrainer, views: Sequence[LoopView],
+def replay_labels(trainer: FieldTrainer, views: Sequence[ScanView],
                   modes: Iterable[ActiveMode], entries: Iterable[dict[str, Any]]) -> None:
     """Put recorded measurements back on the current keyframes, by their 3D points."""
     by_mode = {m.id: m for m in modes}

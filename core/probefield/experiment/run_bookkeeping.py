@@ -13,16 +13,17 @@ from typing import Any
 
 import numpy as np
 
+from probefield.camera.scan_view import ScanView
+from probefield.evaluation.scoring import score_heldout, score_view
+from probefield.evaluation.segment_baseline import propagated_scores
 from probefield.experiment.active_mode import ActiveMode
-from probefield.experiment.record import RunRecord
+from probefield.experiment.label_placement import reading_point
 from probefield.experiment.run_config import RunConfig
-from probefield.experiment.run_outputs import ImageStrips, alias, run_metrics, write_meshes
-from probefield.experiment.scoring import score_heldout, score_view
-from probefield.experiment.segment_baseline import propagated_scores
-from probefield.experiment.table_model import TableModel
-from probefield.experiment.view_maps import ViewMaps
-from probefield.experiment.views import LoopView
 from probefield.field.trainer import FieldTrainer
+from probefield.maps.table_model import TableModel
+from probefield.maps.view_maps import ViewMaps
+from probefield.record.run_outputs import ImageStrips, alias, run_metrics, write_meshes
+from probefield.record.run_record import RunRecord
 from probefield.scenes.schema import Scene
 from probefield.selection.strategies import SegmentStrategy
 
@@ -38,7 +39,7 @@ class RunBookkeeping:
     scene: Scene
     trainer: FieldTrainer
     modes: list[ActiveMode]
-    views: list[LoopView]
+    views: list[ScanView]
     table: TableModel
     table_classes: dict[str, int]
     strips: ImageStrips
@@ -89,11 +90,12 @@ class RunBookkeeping:
         scores = score_view(maps, self.scene, self.trainer.heads, width)
         for mode in self.modes:  # the segment baseline also as the paper scored it
             if isinstance(mode.strategy, SegmentStrategy) and mode.head.name in scores:
+                readings = [(reading_point(e), e["label"]["value"])
+                            for e in [*self.entries, *([latest] if latest else [])]
+                            if e["mode"] == mode.id and e["success"] and e.get("label")]
                 scores[mode.head.name].update(propagated_scores(
-                    mode.strategy, view, [*self.entries, *([latest] if latest else [])],
-                    mode.id,
-                    mode.head, self.scene, width, self.table.frame_masks(view.frame,
-                                                                         view.step(width)),
+                    mode.strategy, view, readings, mode.head, self.scene, width,
+                    self.table.frame_masks(view.frame, view.step(width)),
                     self.table_classes.get(mode.head.name)))
         alias(point, scores)
         return point, maps

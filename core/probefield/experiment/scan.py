@@ -12,13 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from probefield.experiment.views import LoopView
+from probefield.camera.rgbd import RGBDFrame, back_project
+from probefield.camera.scan_view import ScanView
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.collision_world import CollisionWorld, TableBox
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.scan_views import scan_views
-from probefield.robot.rgbd import RGBDFrame, back_project
 from probefield.scenes.schema import Scene
 from probefield_sdk import MotionFailed
 
@@ -42,7 +42,7 @@ def self_filtered(robot: PlannedRobot, frame: RGBDFrame) -> RGBDFrame:
     return frame
 
 
-def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer) -> LoopView:
+def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer) -> ScanView:
     """Move to `q`, capture, add the frame as a keyframe; sim ground truth when there is one."""
     robot.move_joints(q)
     frame = self_filtered(robot, robot.backend.capture())
@@ -51,7 +51,7 @@ def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer) -> L
                            force_keyframe=True)
     assert kf is not None
     truth = robot.backend.ground_truth(frame) if hasattr(robot.backend, "ground_truth") else None
-    return LoopView(np.asarray(q, float).copy(), frame, kf.index, truth)
+    return ScanView(np.asarray(q, float).copy(), frame, kf.index, truth)
 
 
 def planning_models(backend: Any, scene: Scene) -> tuple[ArmKinematics, CollisionWorld]:
@@ -71,7 +71,7 @@ def scan_goals(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene, n
 
 
 def scan(robot: PlannedRobot, trainer: FieldTrainer, scene: Scene, n_views: int,
-         radius_m: float, height_m: float, seed: int) -> list[LoopView]:
+         radius_m: float, height_m: float, seed: int) -> list[ScanView]:
     joint_views = scan_goals(robot.kinematics, robot.world, scene, n_views, radius_m,
                              height_m, seed)
     views = []

@@ -12,13 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from probefield.camera.scan_view import ScanView
+from probefield.evaluation.segment_baseline import segment_images
 from probefield.experiment.active_mode import ActiveMode
 from probefield.experiment.disturbance import DisturbanceDetector, depth_disagreement
 from probefield.experiment.label_placement import anchor, reading_point, replay_labels
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.scan import capture_view, self_filtered
-from probefield.experiment.segment_baseline import segment_images
-from probefield.experiment.views import LoopView
 from probefield.feasibility.mask import QueryMask
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.planned_robot import PlannedRobot
@@ -41,7 +41,7 @@ class SceneChanges:
     world: Any
     mesh: Any
     modes: list[ActiveMode]
-    views: list[LoopView]
+    views: list[ScanView]
     entries: list[dict[str, Any]]
     failures: Counter[str]
     disturbance: DisturbanceDetector
@@ -150,7 +150,7 @@ class SceneChanges:
                   for e in entries if e["mode"] == mode.id]
         mode.strategy.mark_read(segment_images(view, width), [p for p in pixels if p is not None])
 
-    def _replayed_queries(self, view: LoopView, entries: list[dict[str, Any]] | None = None,
+    def _replayed_queries(self, view: ScanView, entries: list[dict[str, Any]] | None = None,
                           mode_id: str | None = None) -> QueryMask:
         """A fresh query mask of `view` with the points already tried masked."""
         query = self._new_query(view)

@@ -27,7 +27,6 @@ from probefield.experiment.experimenter import (
     default_out_dir,
     torch_threads,
 )
-from probefield.experiment.record import RunRecord, atomic_write
 from probefield.experiment.run_config import (
     RunConfig,
     RunConfigError,
@@ -35,6 +34,7 @@ from probefield.experiment.run_config import (
     load_run_config,
 )
 from probefield.experiment.scan_plan import MotionPlan, plan_scan
+from probefield.record.run_record import RunRecord, atomic_write
 from probefield.robot.backend import RobotUnavailable
 from probefield.robot.franka.config import RealConfigError, RealRobotConfig, parse_real_config
 from probefield.robot.franka.config import load_real_config as _load_real_file
@@ -198,7 +198,7 @@ class RunSession:
                     raise RunDeclined(f"the first motion was not confirmed; nothing moved "
                                       f"(start again, or --resume {self.record.root})")
             if c.rerun:
-                from probefield.experiment.rerun_sink import RerunSink, RerunUnavailable
+                from probefield.record.rerun_sink import RerunSink, RerunUnavailable
 
                 try:
                     sink = RerunSink(self.record.root / "rerun.rrd", loaded.scene.name)

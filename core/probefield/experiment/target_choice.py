@@ -10,12 +10,12 @@ from typing import Any
 
 import numpy as np
 
+from probefield.camera.scan_view import ScanView
 from probefield.experiment.active_mode import ActiveMode
 from probefield.experiment.run_config import RunConfig
-from probefield.experiment.table_model import TableModel
-from probefield.experiment.view_maps import ViewMaps, render_view_maps, scheduled_weight
-from probefield.experiment.views import LoopView
 from probefield.field.trainer import FieldTrainer
+from probefield.maps.table_model import TableModel
+from probefield.maps.view_maps import ViewMaps, render_view_maps, scheduled_weight
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import TransferCheck
 from probefield.scenes.schema import Scene
@@ -47,7 +47,7 @@ class TargetChoice:
         measured = self._measured_points()
         return [self._render(v, measured) for v in self._query_views()]
 
-    def _render(self, view: LoopView, measured: dict[str, np.ndarray] | None = None,
+    def _render(self, view: ScanView, measured: dict[str, np.ndarray] | None = None,
                 ) -> ViewMaps:
         """`view`'s maps now, with the run's table model (and, given `measured`, the
         selection's coverage terms)."""

@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from skimage.measure import marching_cubes
 from torch import Tensor, nn
 
+from probefield.camera.rgbd import back_project
 from probefield.field.occupancy import OCCUPIED_ALPHA
-from probefield.robot.rgbd import back_project
 from probefield_sdk.geometry import SurfaceMaps, unit
 
 log = logging.getLogger(__name__)

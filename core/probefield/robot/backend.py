@@ -11,7 +11,7 @@ from typing import Protocol, runtime_checkable
 
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.camera.rgbd import RGBDFrame
 from probefield_sdk import GuardedMove, MotionTrace, Pose
 
 

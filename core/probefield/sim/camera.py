@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.rgbd import Intrinsics, RGBDFrame
 from probefield.scenes.schema import CameraSpec
 
 #: MuJoCo cameras look along -z with y up; OpenCV cameras along +z with y down.
@@ -25,6 +25,21 @@ def camera_pose(model: mujoco.MjModel, data: mujoco.MjData, camera: str) -> NDAr
     pose[:3, :3] = data.cam_xmat[cam].reshape(3, 3) @ MUJOCO_TO_OPENCV
     pose[:3, 3] = data.cam_xpos[cam]
     return pose
+
+
+def sim_intrinsics(spec: CameraSpec) -> Intrinsics:
+    """The intrinsics MuJoCo renders `spec` with: it has a centred principal point and
+    square pixels, so a spec asking for anything else is refused with its field named."""
+    cx = spec.width / 2 if spec.cx is None else spec.cx
+    cy = spec.height / 2 if spec.cy is None else spec.cy
+    if abs(cx - spec.width / 2) > 1 or abs(cy - spec.height / 2) > 1:
+        raise ValueError(
+            "camera.cx/cy: the simulated camera has a centred principal point; leave cx "
+            "and cy unset or set them to width/2, height/2"
+        )
+    if abs(spec.fx - spec.fy) > 0.01 * spec.fy:
+        raise ValueError("camera.fx/fy: the simulated camera renders square pixels (fx = fy)")
+    return Intrinsics(spec.width, spec.height, spec.fy, spec.fy, cx, cy)
 
 
 def depth_noise(
@@ -51,7 +66,7 @@ class SimCamera:
         self.model = model
         self.camera = camera
         self.spec = spec
-        self.intrinsics = Intrinsics.from_spec(spec)
+        self.intrinsics = sim_intrinsics(spec)
         self.renderer = mujoco.Renderer(model, spec.height, spec.width)
         self.option = mujoco.MjvOption()
         for group in hidden_groups:

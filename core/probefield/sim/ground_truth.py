@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame, back_project
+from probefield.camera.rgbd import RGBDFrame, back_project
 from probefield.scenes.schema import CategoricalProperty, ContinuousProperty, Scene, SceneObject
 from probefield.sim.quasi_static_push import LimitSurface
 

@@ -11,13 +11,12 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import Intrinsics
 from probefield.robot_model import loading as robot_description
 from probefield.robot_model.franka_parameters import READY_Q
 from probefield.scenes.loading import LoadedScene, load_scene
 from probefield.scenes.schema import Cloth, Scene
 from probefield.sim.arm_controller import ArmController, ArmHandles
-from probefield.sim.camera import MUJOCO_TO_OPENCV
+from probefield.sim.camera import MUJOCO_TO_OPENCV, sim_intrinsics
 from probefield.sim.cloth import add_cloth_meshes, settle_cloths
 from probefield.sim.object_bodies import BuiltObject, add_object
 from probefield.sim.textures import add_material
@@ -135,7 +134,7 @@ def _add_robot(
             trntype=mujoco.mjtTrn.mjTRN_JOINT, ctrlrange=[-effort, effort],
         )
     camera_body = spec.body(f"{ROBOT_PREFIX}wrist_camera")
-    intrinsics = Intrinsics.from_spec(scene.camera)
+    intrinsics = sim_intrinsics(scene.camera)
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, MUJOCO_TO_OPENCV.ravel())
     camera_body.add_camera(name=WRIST_CAMERA, quat=quat.tolist(), fovy=intrinsics.fovy_deg())
@@ -145,7 +144,7 @@ def _add_robot(
 def _add_views(spec: mujoco.MjSpec, scene: Scene) -> list[str]:
     target = np.array([*scene.table.center, scene.table.height])
     names = []
-    fovy = Intrinsics.from_spec(scene.camera).fovy_deg()
+    fovy = sim_intrinsics(scene.camera).fovy_deg()
     for index, view in enumerate(scene.views):
         name = f"view{index}"
         eye = np.asarray(view.position, dtype=float)

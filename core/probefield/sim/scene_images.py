@@ -12,7 +12,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.camera.rgbd import RGBDFrame
 from probefield.scenes.schema import CategoricalProperty, Scene
 
 #: A fixed palette so a class keeps its colour across images and runs.

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.camera.rgbd import RGBDFrame
 from probefield.sim.arm_controller import joint_trajectory
 from probefield.sim.camera import SimCamera
 from probefield.sim.contact_wrench import WrenchEstimator

@@ -24,13 +24,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.camera.rgbd import RGBDFrame
 from probefield.motion.kinematics import ArmKinematics
 from probefield.robot.backend import RobotUnavailable
 from probefield.robot.franka.camera import Camera
 from probefield.robot.franka.config import RealRobotConfig
 from probefield.robot.franka.drivers import SensorReader, open_camera_from
 from probefield.robot.franka.guarded_motion import GuardedMotion, force_norm_above
-from probefield.robot.rgbd import RGBDFrame
 from probefield_sdk import MotionFailed, Pose, SensorFault
 
 log = logging.getLogger(__name__)

@@ -15,8 +15,8 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.camera.rgbd import Intrinsics
 from probefield.robot.franka.config import CameraConfig
-from probefield.robot.rgbd import Intrinsics
 from probefield_sdk import SensorFault
 
 log = logging.getLogger(__name__)

@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import sparse
 
-from probefield.robot.rgbd import RGBDFrame
+from probefield.camera.rgbd import RGBDFrame
 
 #: Depth change (mm) between neighbouring native pixels, after a 5 px median, that is a
 #: break. On the laundry pile seen from 0.5 m, 99 % of the pixel pairs inside a sheet

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from probefield.experiment import images
+from probefield.record import images
 
 
 class RerunUnavailable(RuntimeError):

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.robot.rgbd import RGBDFrame, back_project
+from probefield.camera.rgbd import RGBDFrame, back_project
 
 
 @dataclass
-class LoopView:
+class ScanView:
     """One scan view: where the arm was (`q`), what it saw, and its keyframe in the field."""
 
     q: NDArray[np.float64]

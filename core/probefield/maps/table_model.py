@@ -29,8 +29,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.experiment.frame_cache import FrameCache
-from probefield.robot.rgbd import RGBDFrame, back_project
+from probefield.camera.rgbd import RGBDFrame, back_project
+from probefield.maps.frame_cache import FrameCache
 from probefield.selection.table_prior import TABLE_MARGIN_M
 
 log = logging.getLogger(__name__)

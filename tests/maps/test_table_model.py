@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from probefield.experiment.table_model import MIN_FLOOR_M, TableModel
-from probefield.robot.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.rgbd import Intrinsics, RGBDFrame
+from probefield.maps.table_model import MIN_FLOOR_M, TableModel
 
 H, W = 120, 160
 GREY = (200, 200, 196)

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from probefield.experiment.edge_aware_map import (
+from probefield.camera.rgbd import Intrinsics, RGBDFrame
+from probefield.maps.edge_aware_map import (
     EDGE_DELTA_E,
     diffuse_within,
     fill_breaks,
     surface_breaks,
 )
-from probefield.robot.rgbd import Intrinsics, RGBDFrame
 
 H, W, STEP = 120, 160, 4
 EDGE_COLUMN = 80  # map column of the sheet edge

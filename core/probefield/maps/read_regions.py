@@ -22,9 +22,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.experiment.edge_aware_map import surface_breaks
-from probefield.experiment.frame_cache import FrameCache
-from probefield.experiment.views import LoopView
+from probefield.camera.scan_view import ScanView
+from probefield.maps.edge_aware_map import surface_breaks
+from probefield.maps.frame_cache import FrameCache
 
 _SURFACES: FrameCache[NDArray[np.int32]] = FrameCache()
 #: A reading chosen on a step pixel reads the surface most of its neighbours within this
@@ -35,7 +35,7 @@ NEAR_PX = 2
 MIN_SURFACE = 0.005
 
 
-def depth_surfaces(view: LoopView, width: int,
+def depth_surfaces(view: ScanView, width: int,
                    table: NDArray[np.bool_] | None = None) -> NDArray[np.int32]:
     """Each map pixel's surface: connected pixels (4-neighbours) with no depth step
     between them; 0 on the (widened) steps, on `table` and where there is no depth."""
@@ -58,7 +58,7 @@ def depth_surfaces(view: LoopView, width: int,
     return _SURFACES.get(view.frame, build, key=(step, width, table is not None))
 
 
-def unread_surfaces(view: LoopView, width: int, measured: NDArray | None,
+def unread_surfaces(view: ScanView, width: int, measured: NDArray | None,
                     table: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
     """Map pixels not on a surface that holds one of the `measured` points (N, 3) visible
     in this view."""

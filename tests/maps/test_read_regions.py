@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from probefield.experiment.read_regions import depth_surfaces, unread_surfaces
-from probefield.experiment.views import LoopView
-from probefield.robot.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.scan_view import ScanView
+from probefield.maps.read_regions import depth_surfaces, unread_surfaces
 
 H, W, STEP = 120, 160, 4
 EDGE_COLUMN = 80  # map column of the step between the sheets
@@ -19,7 +19,7 @@ TABLE_ROWS = 100  # map rows from here down are table
 FX = 600.0
 
 
-def _view(seed: int = 0) -> LoopView:
+def _view(seed: int = 0) -> ScanView:
     rng = np.random.default_rng(seed)
     depth = np.full((H * STEP, W * STEP), 0.500, np.float32)
     depth[:, EDGE_COLUMN * STEP:] -= 0.004
@@ -30,10 +30,10 @@ def _view(seed: int = 0) -> LoopView:
         rgb[:, start * STEP:(start + 5) * STEP] = (44, 62, 112)
     rgb[TABLE_ROWS * STEP:] = (200, 200, 196)
     k = Intrinsics(W * STEP, H * STEP, FX, FX, W * STEP / 2, H * STEP / 2)
-    return LoopView(np.zeros(7), RGBDFrame(rgb, depth, np.eye(4), k, 0.0), 0)
+    return ScanView(np.zeros(7), RGBDFrame(rgb, depth, np.eye(4), k, 0.0), 0)
 
 
-def _point(view: LoopView, row: int, col: int) -> np.ndarray:
+def _point(view: ScanView, row: int, col: int) -> np.ndarray:
     """The world point a map pixel shows (the camera sits at the origin, looking along z)."""
     u, v = view.native_pixel(row, col, W)
     z = float(view.frame.depth[int(v), int(u)])

@@ -12,13 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from probefield.experiment import images
-from probefield.experiment.metrics import interactions_to
-from probefield.experiment.record import RunRecord
-from probefield.experiment.scoring import truth_for_head
-from probefield.experiment.view_maps import ViewMaps
+from probefield.evaluation.metrics import interactions_to
+from probefield.evaluation.scoring import truth_for_head
 from probefield.field.geometry import colour_mesh, save_mesh_ply
 from probefield.field.heads import HeadSpec
+from probefield.maps.view_maps import ViewMaps
+from probefield.record import images
+from probefield.record.run_record import RunRecord
 from probefield.scenes.schema import Scene
 
 #: The plain (unprefixed) metrics of `metrics.json`: the first head's.

@@ -8,18 +8,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.experiment.metrics import (
+from probefield.camera.scan_view import ScanView
+from probefield.evaluation.metrics import (
     class_index_map,
     continuous_errors,
     false_confidence,
     miou,
     to_head_classes,
 )
-from probefield.experiment.table_model import TableModel
-from probefield.experiment.view_maps import ViewMaps, render_view_maps
-from probefield.experiment.views import LoopView
 from probefield.field.heads import HeadSpec
 from probefield.field.network import PropertyField
+from probefield.maps.table_model import TableModel
+from probefield.maps.view_maps import ViewMaps, render_view_maps
 from probefield.scenes.schema import CategoricalProperty, Scene
 
 
@@ -83,7 +83,7 @@ def score_heldout(backend: Any, field_net: PropertyField, scene: Scene, width: i
     scores: dict[str, list[float]] = {}
     for camera in cameras:
         frame = backend.capture(camera)
-        view = LoopView(np.zeros(7), frame, -1, backend.ground_truth(frame))
+        view = ScanView(np.zeros(7), frame, -1, backend.ground_truth(frame))
         maps = render_view_maps(field_net, view, width, scene.table.height, table_classes,
                                 table=table, refine_iterations=refine_iterations)
         for head, values in score_view(maps, scene, field_net.specs, width).items():

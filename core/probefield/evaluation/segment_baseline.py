@@ -18,21 +18,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.experiment.label_placement import reading_point
-from probefield.experiment.metrics import continuous_errors, miou
-from probefield.experiment.scoring import truth_for_head
-from probefield.experiment.table_model import TableMasks
-from probefield.experiment.views import LoopView
+from probefield.camera.scan_view import ScanView
+from probefield.evaluation.metrics import continuous_errors, miou
+from probefield.evaluation.scoring import truth_for_head
 from probefield.field.heads import HeadSpec
+from probefield.maps.table_model import TableMasks
 from probefield.scenes.schema import Scene
 from probefield.selection.strategies import SegmentStrategy, propagate
 
 Pixel = tuple[int, int]
 
 
-def readings_in_view(entries: Iterable[Mapping[str, Any]], mode_id: str, view: LoopView,
-                     width: int) -> dict[Pixel, Any]:
-    """{selection pixel of `view`: label value} of the mode's successful interactions.
+def readings_in_view(readings: Iterable[tuple[NDArray, Any]], view: ScanView, width: int
+                     ) -> dict[Pixel, Any]:
+    """{selection pixel of `view`: label value} of `readings`, (point, value) pairs.
 
     Each point is projected into the view's capture: a point chosen in this capture lands
     on the pixel it was chosen at (its ray), one read before a re-scan where it is now
@@ -40,16 +39,14 @@ def readings_in_view(entries: Iterable[Mapping[str, Any]], mode_id: str, view: L
     centimetres off the measured one, and the reading still belongs to its pixel.
     """
     out: dict[Pixel, Any] = {}
-    for entry in entries:
-        if entry["mode"] != mode_id or not entry["success"] or entry.get("label") is None:
-            continue
-        pixel = view.selection_pixel(reading_point(entry), width, visible=False)
+    for point, value in readings:
+        pixel = view.selection_pixel(point, width, visible=False)
         if pixel is not None:
-            out[pixel] = entry["label"]["value"]
+            out[pixel] = value
     return out
 
 
-def segment_images(view: LoopView, width: int) -> dict[str, NDArray]:
+def segment_images(view: ScanView, width: int) -> dict[str, NDArray]:
     """The images the segment strategy segments `view` by, as its choices see them
     (`ViewMaps.strategy_maps`), so its segments and bookkeeping stay the same."""
     return {"rgb": view.small(view.frame.rgb, width),
@@ -71,19 +68,20 @@ def propagated_map(segments: NDArray[np.int32], readings: Mapping[Pixel, Any],
     return labels
 
 
-def propagated_scores(strategy: SegmentStrategy, view: LoopView,
-                      entries: Iterable[Mapping[str, Any]], mode_id: str, spec: HeadSpec,
+def propagated_scores(strategy: SegmentStrategy, view: ScanView,
+                      readings: Iterable[tuple[NDArray, Any]], spec: HeadSpec,
                       scene: Scene, width: int, table: TableMasks | None = None,
                       table_class: int | None = None) -> dict[str, float]:
     """`propagated_miou` (or `propagated_l1`, `propagated_relative_error`) of the mode's
-    readings spread over the strategy's segments of `view`; {} without ground truth."""
+    `readings` ((point, value) pairs) spread over the strategy's segments of `view`; {}
+    without ground truth."""
     if view.truth is None:
         return {}
     truth = truth_for_head(scene, spec, view.truth, view.step(width))
     if truth is None:
         return {}
     segments = strategy.segments_for(segment_images(view, width))
-    labels = propagated_map(segments, readings_in_view(entries, mode_id, view, width), spec,
+    labels = propagated_map(segments, readings_in_view(readings, view, width), spec,
                             table, table_class)
     if spec.kind == "categorical":
         return {"propagated_miou": miou(labels, truth)}

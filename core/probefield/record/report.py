@@ -13,7 +13,7 @@ import io
 from pathlib import Path
 from typing import Any
 
-from probefield.experiment.record import IMAGES, RecordError, RunRecord, atomic_write
+from probefield.record.run_record import IMAGES, RecordError, RunRecord, atomic_write
 
 CURVE_KEYS = ("miou", "false_confidence", "l1", "relative_error")
 

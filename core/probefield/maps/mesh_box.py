@@ -6,12 +6,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from probefield.experiment.views import LoopView
-from probefield.robot.rgbd import back_project
+from probefield.camera.rgbd import back_project
+from probefield.camera.scan_view import ScanView
 from probefield.scenes.schema import Scene
 
 
-def mesh_box(scene: Scene, views: Sequence[LoopView], near_m: float, above_table: bool
+def mesh_box(scene: Scene, views: Sequence[ScanView], near_m: float, above_table: bool
              ) -> tuple[np.ndarray, np.ndarray]:
     """The workspace box from just above the table (or just below it, for the record's
     mesh) to a little over the highest surface the cameras measured: unobserved space
@@ -25,7 +25,7 @@ def mesh_box(scene: Scene, views: Sequence[LoopView], near_m: float, above_table
     return low, high
 
 
-def observed_top(scene: Scene, views: Sequence[LoopView], low: np.ndarray, near_m: float
+def observed_top(scene: Scene, views: Sequence[ScanView], low: np.ndarray, near_m: float
                  ) -> float:
     """The 99.5th percentile height of measured points inside the workspace footprint
     (depth nearer than `near_m`, the field's own cut-off, left out)."""

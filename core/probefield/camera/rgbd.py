@@ -7,8 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.scenes.schema import CameraSpec
-
 
 @dataclass(frozen=True)
 class Intrinsics:
@@ -22,19 +20,6 @@ class Intrinsics:
     @property
     def matrix(self) -> NDArray[np.float64]:
         return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1.0]])
-
-    @classmethod
-    def from_spec(cls, spec: CameraSpec) -> Intrinsics:
-        cx = spec.width / 2 if spec.cx is None else spec.cx
-        cy = spec.height / 2 if spec.cy is None else spec.cy
-        if abs(cx - spec.width / 2) > 1 or abs(cy - spec.height / 2) > 1:
-            raise ValueError(
-                "camera.cx/cy: the simulated camera has a centred principal point; leave cx "
-                "and cy unset or set them to width/2, height/2"
-            )
-        if abs(spec.fx - spec.fy) > 0.01 * spec.fy:
-            raise ValueError("camera.fx/fy: the simulated camera renders square pixels (fx = fy)")
-        return cls(spec.width, spec.height, spec.fy, spec.fy, cx, cy)
 
     def fovy_deg(self) -> float:
         return float(np.degrees(2 * np.arctan(self.height / (2 * self.fy))))

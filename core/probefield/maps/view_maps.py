@@ -14,15 +14,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.experiment.edge_aware_map import diffuse_within, fill_breaks, surface_breaks
-from probefield.experiment.frame_cache import FrameCache
-from probefield.experiment.read_regions import unread_surfaces
-from probefield.experiment.table_model import TableModel
-from probefield.experiment.views import LoopView
+from probefield.camera.scan_view import ScanView
 from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
 from probefield.field.network import PropertyField
 from probefield.field.views import RenderedView, render_view
+from probefield.maps.edge_aware_map import diffuse_within, fill_breaks, surface_breaks
+from probefield.maps.frame_cache import FrameCache
+from probefield.maps.read_regions import unread_surfaces
+from probefield.maps.table_model import TableModel
 from probefield.selection.table_prior import above_table, restrict_table_class, table_plane
 from probefield_sdk import SurfaceMaps
 
@@ -42,7 +42,7 @@ class HeadMaps:
 
 @dataclass
 class ViewMaps:
-    view: LoopView
+    view: ScanView
     rendered: RenderedView
     surface: SurfaceMaps
     rgb: NDArray[np.uint8]
@@ -56,7 +56,7 @@ class ViewMaps:
         return {key: maps.score, "rgb": self.rgb, "depth": self.depth}
 
 
-def render_view_maps(field_net: PropertyField, view: LoopView, width: int, table_height: float,
+def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table_height: float,
                      table_classes: dict[str, int],
                      measured: dict[str, NDArray] | None = None,
                      coverage_m: float = COVERAGE_M,

@@ -1,0 +1,1 @@
+"""Scores against the simulator's truth: mIoU, false confidence, the segment baseline."""
