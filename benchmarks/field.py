@@ -50,8 +50,8 @@ def run_scene(scene: str, preset_name: str, geometry_s: float, label_s: float,
     from probefield.field.heads import HeadSpec
     from probefield.field.trainer import FieldTrainer
     from probefield.field.views import render_view
+    from probefield.maps.table_model import restrict_table_class
     from probefield.selection.entropy_selector import clip_high, gaussian_smooth, pick_best
-    from probefield.selection.table_prior import restrict_table_class
     from probefield.sim.factory import make_sim_robot
 
     robot = make_sim_robot(scene, seed=0)

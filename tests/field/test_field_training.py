@@ -12,6 +12,7 @@ from probefield.field.config import preset
 from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.field.views import render_view
+from probefield.maps.uncertainty import normalised_entropy
 from probefield.sim.factory import make_sim_robot
 from probefield.sim.ground_truth import pixel_owners
 
@@ -98,7 +99,7 @@ def test_one_label_per_object_covers_that_object_and_not_the_other(views, labell
 def test_entropy_is_low_where_labelled_and_normalised(views, labelled):
     frames, _, owner = views
     view = rendered(labelled, frames[0])
-    e = view.entropy["rigidity"]
+    e = normalised_entropy(view.probabilities["rigidity"])
     assert e.min() >= 0 and e.max() <= 1 + 1e-6
     assert e[(owner[0] >= 0) & view.valid].mean() < 0.5
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from probefield.maps.table_model import restrict_table_class
+from probefield.maps.uncertainty import normalised_entropy
 from probefield.selection.entropy_selector import (
     clip_high,
     gaussian_smooth,
-    normalised_entropy,
     pick_best,
 )
-from probefield.selection.table_prior import restrict_table_class
 
 
 def test_entropy_is_zero_when_certain_and_one_when_uniform():

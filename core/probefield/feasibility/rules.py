@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.maps.table_model import TABLE_MARGIN_M, above_table
 from probefield_sdk.geometry import SurfaceMaps
 
 BoolArray = NDArray[np.bool_]
@@ -60,18 +61,19 @@ class ReachRule:
 
 @dataclass(frozen=True)
 class OffTablePlane:
-    """Points more than `margin_m` above the table top.
+    """Points more than `margin_m` above the table top, by rendered height alone.
 
-    The complement (valid pixels on the plane) is known to be the table and is labelled
-    `table` automatically instead of spending a robot experiment on it; see `on_table`.
+    For a mode's own rule or a scene without a table model; the experiment loop leaves the
+    table out of its query masks from the table model instead (measured depth and colour),
+    since rendered height alone would also take in a flat cloth.
     """
 
-    margin_m: float = 0.01
+    margin_m: float = TABLE_MARGIN_M
     name: str = "table"
 
     def __call__(self, maps: SurfaceMaps) -> BoolArray:
-        height = np.nan_to_num(np.asarray(maps.height, dtype=float), nan=-np.inf)
-        return _finite_valid(maps) & (height > self.margin_m)
+        return _finite_valid(maps) & above_table(np.asarray(maps.height, dtype=float),
+                                                 margin=self.margin_m)
 
     def on_table(self, maps: SurfaceMaps) -> BoolArray:
         """Valid pixels on the table plane: the ones to auto-label `table`."""

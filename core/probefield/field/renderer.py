@@ -37,10 +37,3 @@ def render_values(
 ) -> Float[Tensor, "n c"]:
     """Colour, class logits or head values, accumulated along each ray."""
     return (weights[..., None] * values).sum(-2)
-
-
-def entropy(logits: Float[Tensor, "n c"]) -> Float[Tensor, " n"]:
-    """Softmax entropy normalised by log C (0 = certain, 1 = uniform); eq. 1 of the paper."""
-    log_p = torch.log_softmax(logits, dim=-1)
-    h = -(log_p.exp() * log_p).sum(-1)
-    return h / torch.log(torch.tensor(float(logits.shape[-1]), device=logits.device))

@@ -16,7 +16,7 @@ from probefield.field.heads import to_units
 from probefield.field.network import PropertyField
 from probefield.field.occupancy import OccupancyGrid
 from probefield.field.rays import pixel_rays
-from probefield.field.renderer import entropy, render_depth, render_values, render_weights
+from probefield.field.renderer import render_depth, render_values, render_weights
 from probefield.field.sampler import depth_guided
 
 
@@ -32,7 +32,6 @@ class RenderedView:
     colour: np.ndarray
     valid: np.ndarray
     probabilities: dict[str, np.ndarray] = field(default_factory=dict)
-    entropy: dict[str, np.ndarray] = field(default_factory=dict)
     values: dict[str, np.ndarray] = field(default_factory=dict)
     uncertainty: dict[str, np.ndarray] = field(default_factory=dict)
 
@@ -98,7 +97,6 @@ def render_view(
         if spec.kind == "categorical":
             view.probabilities[name] = torch.softmax(raw, -1).reshape(
                 height, width, -1).cpu().numpy()
-            view.entropy[name] = entropy(raw).reshape(height, width).cpu().numpy()
         else:
             values = to_units(spec, raw)
             view.values[name] = values.mean(-1).reshape(height, width).cpu().numpy()

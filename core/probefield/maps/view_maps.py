@@ -22,8 +22,8 @@ from probefield.field.views import RenderedView, render_view
 from probefield.maps.edge_aware_map import diffuse_within, fill_breaks, surface_breaks
 from probefield.maps.frame_cache import FrameCache
 from probefield.maps.read_regions import unread_surfaces
-from probefield.maps.table_model import TableModel
-from probefield.selection.table_prior import above_table, restrict_table_class, table_plane
+from probefield.maps.table_model import TableModel, above_table, restrict_table_class, table_plane
+from probefield.maps.uncertainty import normalised_entropy
 from probefield_sdk import SurfaceMaps
 
 #: Distance (m) over which a measurement of a continuous property is trusted to spread.
@@ -162,8 +162,7 @@ def head_maps(rendered: RenderedView, spec: HeadSpec, heights: NDArray,
             probs, entropy = restrict_table_class(probs, heights, table_class, plane=plane,
                                                   off_table=off_table)
         else:
-            p = np.clip(probs, 1e-12, 1.0)
-            entropy = -(p * np.log(p)).sum(-1) / np.log(p.shape[-1])
+            entropy = normalised_entropy(probs)
         prediction = np.where(valid, probs.argmax(-1), -1)
         return HeadMaps(prediction, probs.max(-1), np.where(valid, entropy, 0.0), probs)
     span = spec.maximum - spec.minimum

@@ -1,4 +1,5 @@
-"""The paper's query rule: act where the rendered property map is most uncertain.
+"""The paper's query rule: act where the rendered property map is most uncertain (the map's
+entropy is `maps.uncertainty.normalised_entropy`).
 
 Entropy peaks on object boundaries (where two confident classes meet), which are the worst
 places to poke; so high values are suppressed first, by clipping (the paper's default) or
@@ -13,12 +14,6 @@ from numpy.typing import NDArray
 
 #: Gaussian kernel of the paper at 640x480; scaled with image width.
 KERNEL_AT_640 = 41
-
-
-def normalised_entropy(probabilities: NDArray) -> NDArray[np.float64]:
-    """Per-pixel softmax entropy divided by log C: 0 certain, 1 uniform (eq. 1)."""
-    p = np.clip(np.asarray(probabilities, dtype=float), 1e-12, 1.0)
-    return -(p * np.log(p)).sum(-1) / np.log(p.shape[-1])
 
 
 def clip_high(score: NDArray, fraction: float = 0.7) -> NDArray[np.float64]:
