@@ -24,14 +24,14 @@ from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.field.views import render_view
 from probefield.maps.edge_aware_map import diffuse_within, fill_breaks
+from probefield.maps.table_model import above_table
+from probefield.maps.uncertainty import normalised_entropy
 from probefield.maps.view_maps import view_breaks
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
 from probefield.plugin_host import load_plugins
-from probefield.selection.entropy_selector import normalised_entropy
 from probefield.selection.selection_step import select_target
-from probefield.selection.strategies import make_strategy
-from probefield.selection.table_prior import above_table
+from probefield.selection.strategies import EntropyStrategy
 from probefield.sim.factory import make_sim_robot
 from probefield_sdk import Pose
 from probefield_sdk.mode_parts import build_mode
@@ -63,7 +63,7 @@ def main() -> None:
     poke = build_mode(load_plugins(), "poke")
     feasibility = FeasibilityMask([poke.feasibility, OffTablePlane(), OffBoundaries(),
                                    ReachRule((0.0, 0.0), 0.8)])
-    strategy = make_strategy("entropy")
+    strategy = EntropyStrategy()
     query = QueryMask((H, W))
     s = W / k.width
     small = (k.fx * s, k.fy * s, k.cx * s, k.cy * s)

@@ -6,7 +6,7 @@ import numpy as np
 
 from probefield.camera.rgbd import Intrinsics, RGBDFrame
 from probefield.camera.scan_view import measured_point, visible_pixel
-from probefield.experiment.label_placement import reading_point
+from probefield.record.interaction import Interaction
 
 H, W = 48, 64
 
@@ -37,8 +37,19 @@ def test_a_reading_replays_at_its_surface_not_at_a_target_behind_it():
     surface = measured_point(frame, 40.5, 10.5)
     behind = surface + np.array([0.0, 0.0, 0.03])  # a young field's depth, 3 cm too far
     assert visible_pixel(behind, frame) is None  # the depth check refuses it
-    entry = {"point": behind.tolist(), "surface_point": surface.tolist()}
-    assert visible_pixel(reading_point(entry), frame) is not None
-    older = {"point": behind.tolist()}  # records written before surface points
-    np.testing.assert_allclose(reading_point(older), behind)
-    assert reading_point({"point": [1, 2, 3], "surface_point": None}).tolist() == [1, 2, 3]
+    entry = _interaction(point=behind.tolist(), surface_point=surface.tolist())
+    assert visible_pixel(entry.reading_point(), frame) is not None
+    older = Interaction.from_json({**_line(), "point": behind.tolist()})  # before surface
+    np.testing.assert_allclose(older.reading_point(), behind)              # points existed
+    assert _interaction(point=[1, 2, 3]).reading_point().tolist() == [1, 2, 3]
+
+
+def _line() -> dict:
+    """A record line of an old version: no `surface_point`."""
+    return {"index": 1, "mode": "poke", "property": "rigidity", "view": 0, "keyframe": 0,
+            "pixel": [3, 4], "pixel_native": [4.5, 3.5], "point": [0.5, 0.0, 0.1],
+            "normal": [0.0, 0.0, 1.0], "success": True}
+
+
+def _interaction(**fields) -> Interaction:
+    return Interaction(**{**_line(), **fields})

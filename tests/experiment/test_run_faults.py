@@ -36,11 +36,11 @@ def test_a_failed_interaction_is_recorded_masked_and_the_run_goes_on(tmp_path, m
     metrics, _ = small_run(tmp_path / "run", interactions=3)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert len(entries) == 3 and metrics["status"] == "finished"
-    assert not entries[1]["success"] and entries[1]["label"] is None
-    assert entries[1]["reason"] == "timeout" and "stopped" in entries[1]["message"]
+    assert not entries[1].success and entries[1].label is None
+    assert entries[1].reason == "timeout" and "stopped" in entries[1].message
     assert metrics["failures"].get("timeout") == 1
     # the failed pixel and a disc around it are masked: the next pick lands elsewhere
-    gap = np.hypot(*np.subtract(entries[2]["pixel"], entries[1]["pixel"]))
+    gap = np.hypot(*np.subtract(entries[2].pixel, entries[1].pixel))
     assert gap > FAILED_RADIUS_PX
 
 
@@ -49,7 +49,7 @@ def test_with_count_failed_off_the_run_goes_on_until_enough_succeed(tmp_path, mo
     metrics, _ = small_run(tmp_path / "run", interactions=2, count_failed=False)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert metrics["status"] == "finished"
-    assert [e["success"] for e in entries] == [False, True, True]
+    assert [e.success for e in entries] == [False, True, True]
     assert metrics["successes"] == 2 and metrics["interactions"] == 3
 
 
@@ -81,7 +81,7 @@ def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
     replayed = []
 
     def spy(trainer, views, modes, entries):
-        replayed.append([e["point"] for e in entries])
+        replayed.append([e.point for e in entries])
         return replay(trainer, views, modes, entries)
 
     replay = scene_changes.replay_labels
@@ -91,9 +91,9 @@ def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
         metrics, _ = small_run(tmp_path / "run", interactions=3, on_event=on_event)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert metrics["rescans"] == 1
-    assert [e["disturbance"] for e in entries] == [False, True, False]
+    assert [e.disturbance for e in entries] == [False, True, False]
     # the re-scan put back the readings so far, the one it followed included
-    assert replayed == [[e["point"] for e in entries[:2]]]
+    assert replayed == [[e.point for e in entries[:2]]]
 
 
 class _NoWrenchRobot:

@@ -32,18 +32,18 @@ def test_the_run_finishes_and_writes_every_part_of_the_record(small_record):
 def test_each_interaction_line_says_where_what_and_how_long(small_record):
     _, out = small_record
     for entry in RunRecord.open(out).interactions():
-        assert len(entry["pixel"]) == 2 and len(entry["point"]) == 3
-        assert np.isclose(np.linalg.norm(entry["normal"]), 1.0, atol=1e-3)
-        assert entry["mode"] == "poke" and entry["property"] == "rigidity"
-        assert set(entry["timings"]) >= {"select_s", "act_s", "return_s", "train_s"}
-        if entry["success"]:
-            assert entry["label"]["name"] in ("rigid", "soft")
-            assert 0.0 <= entry["label"]["confidence"] <= 1.0
-            assert entry["reading"]["force"]["unit"] == "N"
-            trace = np.load(out / entry["trace_file"])
+        assert len(entry.pixel) == 2 and len(entry.point) == 3
+        assert np.isclose(np.linalg.norm(entry.normal), 1.0, atol=1e-3)
+        assert entry.mode == "poke" and entry.property == "rigidity"
+        assert set(entry.timings) >= {"select_s", "act_s", "return_s", "train_s"}
+        if entry.success:
+            assert entry.label.name in ("rigid", "soft")
+            assert 0.0 <= entry.label.confidence <= 1.0
+            assert entry.reading["force"]["unit"] == "N"
+            trace = np.load(out / entry.trace_file)
             assert {"force", "displacement"} <= set(trace.files)
         else:
-            assert entry["reason"] and entry["message"]
+            assert entry.reason and entry.message
 
 
 def _touched(scene, point: np.ndarray) -> str:
@@ -60,10 +60,10 @@ def test_measured_labels_match_what_the_robot_touched(small_record):
     """Each poke's label comes from the force it measured; it must be the truth there."""
     _, out = small_record
     scene = load_scene("tiny-test").scene
-    entries = [e for e in RunRecord.open(out).interactions() if e["success"]]
+    entries = [e for e in RunRecord.open(out).interactions() if e.success]
     assert entries, "no interaction succeeded"
     for entry in entries:
-        assert entry["label"]["name"] == _touched(scene, np.array(entry["point"])), entry
+        assert entry.label.name == _touched(scene, np.array(entry.point)), entry
 
 
 def test_the_map_gets_the_labelled_objects_right(small_record):
@@ -190,3 +190,30 @@ def _same(got, want, path="record"):
         return True
     assert got == want, (path, got, want)
     return True
+
+
+def test_the_record_schema_describes_every_field_a_line_has(small_record, run_cli):
+    _, out = small_record
+    schema = run_cli("record", "schema").json()
+    line = json.loads((out / "interactions.jsonl").read_text().splitlines()[0])
+    assert set(line) == set(schema["properties"])
+    assert schema["additionalProperties"] is False
+    assert set(schema["required"]) >= {"index", "mode", "pixel", "point", "success"}
+
+
+def test_a_record_line_that_does_not_fit_is_named_with_its_line(small_record, tmp_path,
+                                                                run_cli):
+    import shutil
+
+    _, out = small_record
+    assert run_cli("record", "check", str(out)).code == 0
+    broken = tmp_path / "broken"
+    shutil.copytree(out, broken)
+    lines = (broken / "interactions.jsonl").read_text().splitlines()
+    second = json.loads(lines[1])
+    second["pixel"] = "somewhere"
+    lines[1] = json.dumps(second)
+    (broken / "interactions.jsonl").write_text("\n".join(lines) + "\n")
+    result = run_cli("record", "check", str(broken))
+    assert result.code == 2
+    assert "interactions.jsonl:2" in result.stderr and "pixel" in result.stderr

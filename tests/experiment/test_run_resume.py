@@ -60,7 +60,7 @@ def test_a_killed_run_resumes_from_its_record(tmp_path):
     done = resume(out)
     assert done.returncode == 0, done.stderr
     entries = RunRecord.open(out).interactions()
-    assert [e["index"] for e in entries] == [1, 2, 3]
+    assert [e.index for e in entries] == [1, 2, 3]
     assert entries[: len(kept)] == kept  # nothing recorded before the kill changed
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["status"] == "finished" and metrics["interactions"] == 3
@@ -82,7 +82,7 @@ def test_ctrl_c_leaves_a_complete_resumable_record(tmp_path):
 
     more = resume(out, "--interactions", "4")
     assert more.returncode == 0, more.stderr
-    assert [e["index"] for e in RunRecord.open(out).interactions()] == [1, 2, 3, 4]
+    assert [e.index for e in RunRecord.open(out).interactions()] == [1, 2, 3, 4]
     # time per phase covers both sessions, as wall_s does
     after = json.loads((out / "metrics.json").read_text())
     assert all(after["phase_s"][k] >= v for k, v in metrics["phase_s"].items())

@@ -7,9 +7,9 @@ import numpy as np
 from probefield.camera.rgbd import Intrinsics, RGBDFrame
 from probefield.camera.scan_view import ScanView
 from probefield.evaluation.segment_baseline import propagated_map, readings_in_view
-from probefield.experiment.label_placement import reading_point
 from probefield.field.heads import HeadSpec
 from probefield.maps.table_model import TableMasks
+from probefield.record.interaction import Interaction, RecordedLabel, readings
 
 MATERIAL = HeadSpec("material", "categorical", ("table", "wool", "cotton"))
 STIFFNESS = HeadSpec("stiffness", "continuous", unit="N/m", minimum=0.0, maximum=1000.0)
@@ -61,20 +61,25 @@ def _point(view: ScanView, row: int, col: int, z: float = 0.5) -> list[float]:
 
 def test_readings_are_the_modes_successes_where_their_points_show_now():
     view = _view()
-    label = {"value": 1}
     entries = [
-        {"mode": "spectro", "success": True, "label": label, "point": _point(view, 8, 9)},
-        {"mode": "spectro", "success": False, "label": None, "point": _point(view, 3, 3)},
-        {"mode": "poke", "success": True, "label": label, "point": _point(view, 9, 25)},
+        _entry("spectro", 1, _point(view, 8, 9)),
+        _entry("spectro", None, _point(view, 3, 3)),  # failed
+        _entry("poke", 1, _point(view, 9, 25)),
         # off the surface the capture shows (a young field's depth): still its pixel
-        {"mode": "spectro", "success": True, "label": {"value": 2},
-         "point": _point(view, 10, 30, z=0.54)},
+        _entry("spectro", 2, _point(view, 10, 30, z=0.54)),
         # outside this capture (read before a re-scan from elsewhere)
-        {"mode": "spectro", "success": True, "label": label, "point": [5.0, 0.0, 0.5]},
+        _entry("spectro", 1, [5.0, 0.0, 0.5]),
     ]
-    readings = [(reading_point(e), e["label"]["value"]) for e in entries
-                if e["mode"] == "spectro" and e["success"]]
-    assert readings_in_view(readings, view, W) == {(8, 9): 1, (10, 30): 2}
+    assert readings_in_view(readings(entries, "spectro"), view, W) == {(8, 9): 1,
+                                                                       (10, 30): 2}
+
+
+def _entry(mode: str, value: int | None, point: list[float]) -> Interaction:
+    label = None if value is None else RecordedLabel(value=value, name=str(value),
+                                                     confidence=1.0)
+    return Interaction(index=1, mode=mode, property="material", view=0, keyframe=0,
+                       pixel=(0, 0), pixel_native=(0.5, 0.5), point=point,
+                       normal=(0.0, 0.0, 1.0), success=value is not None, label=label)
 
 
 def test_a_segment_run_records_the_papers_score_beside_the_fields(tmp_path):
@@ -86,9 +91,9 @@ def test_a_segment_run_records_the_papers_score_beside_the_fields(tmp_path):
     curve = metrics["curve"]
     assert all("propagated_miou" in point and "miou" in point for point in curve)
     entries = _entries(tmp_path / "record")
-    assert any(e["success"] for e in entries) and len(curve) == len(entries) + 1
+    assert any(e.success for e in entries) and len(curve) == len(entries) + 1
     for before, after, entry in zip(curve, curve[1:], entries, strict=False):
-        if entry["success"]:  # each reading is counted in the point of its interaction
+        if entry.success:  # each reading is counted in the point of its interaction
             assert after["propagated_miou"] > before["propagated_miou"]
     assert metrics["propagated_miou"] == curve[-1]["propagated_miou"]
     assert metrics["heads"]["rigidity"]["propagated_miou"] == metrics["propagated_miou"]

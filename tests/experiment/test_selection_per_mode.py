@@ -5,24 +5,33 @@ from __future__ import annotations
 
 import pytest
 
-from probefield.experiment.active_mode import entropy_options
+from probefield.experiment.active_mode import activate
+from probefield.experiment.run_config import load_run_config
 from probefield.maps.view_maps import scheduled_weight
 from probefield.plugin_host import shared_registry
-from probefield_sdk.mode_parts import build_mode
+from probefield.scenes.loading import load_scene
+
+
+class _Robot:
+    capabilities = frozenset({"rgbd", "wrench", "spectrometer"})
+
+
+def _strategy(mode: str, **options):
+    config = load_run_config(scene="tiny-test", modes=[mode], strategy_options=options)
+    active = activate(mode, config, shared_registry(), _Robot(), load_scene("tiny-test").scene)
+    return active.strategy.strategy
 
 
 @pytest.mark.parametrize(("mode", "suppression"), [("spectro", "none"), ("poke", "erode"),
                                                     ("push", "erode")])
 def test_a_mode_that_reads_cleanly_on_a_boundary_keeps_the_entropy_ridge(
         mode: str, suppression: str) -> None:
-    parts = build_mode(shared_registry(), mode)
-    assert entropy_options({}, parts) == {"suppression": suppression}
+    assert _strategy(mode).suppression == suppression
 
 
 def test_the_run_configs_suppression_wins_over_the_modes() -> None:
-    parts = build_mode(shared_registry(), "spectro")
-    assert entropy_options({"suppression": "clip", "clip_fraction": 0.5}, parts) == {
-        "suppression": "clip", "clip_fraction": 0.5}
+    strategy = _strategy("spectro", suppression="clip", clip_fraction=0.5)
+    assert (strategy.suppression, strategy.clip_fraction) == ("clip", 0.5)
 
 
 def test_a_scheduled_coverage_weight_falls_from_the_first_interaction_to_the_last() -> None:

@@ -110,7 +110,8 @@ def test_allow_list_and_empty_allow_list(site):
     assert only.plugins["dropme"].status == "disabled"
     none = load_plugins(switches=PluginSwitches.from_environment({"PROBEFIELD_PLUGINS": ""}))
     assert none.modes() == {}
-    assert all(r.status == "disabled" for r in none.plugins.values())
+    assert all(r.status == "disabled" for name, r in none.plugins.items()
+               if name != "probefield")  # the host's own strategies are not a switch's
 
 
 def test_persisted_disable_list_is_honoured(site):

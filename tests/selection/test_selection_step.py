@@ -10,7 +10,7 @@ from probefield.feasibility.rules import OffBoundaries, OffTablePlane
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
 from probefield.selection.selection_step import select_target
-from probefield.selection.strategies import make_strategy
+from probefield.selection.strategies import EntropyStrategy
 from probefield_sdk import Pose
 from probefield_sdk.testing import box_on_table_view
 
@@ -38,7 +38,7 @@ def test_the_chosen_target_is_feasible_reachable_and_not_chosen_twice(arm):
     def pre_contact(point, normal):
         return Pose.approaching(point + 0.05 * normal, -normal).matrix
 
-    chosen = select_target(maps, {"entropy": entropy}, make_strategy("entropy"), feasibility,
+    chosen = select_target(maps, {"entropy": entropy}, EntropyStrategy(), feasibility,
                            query, kinematics, world, q_now, pre_contact, tool="poke_tip")
     assert chosen is not None
     r, c = chosen.pixel
@@ -49,7 +49,7 @@ def test_the_chosen_target_is_feasible_reachable_and_not_chosen_twice(arm):
     target = pre_contact(chosen.point, chosen.normal)
     assert np.linalg.norm(np.asarray(reached)[:3, 3] - target[:3, 3]) < 0.002
     assert not query.allowed[r, c], "a tried pixel is masked for later steps"
-    again = select_target(maps, {"entropy": entropy}, make_strategy("entropy"), feasibility,
+    again = select_target(maps, {"entropy": entropy}, EntropyStrategy(), feasibility,
                           query, kinematics, world, q_now, pre_contact, tool="poke_tip")
     assert again is not None and again.pixel != chosen.pixel
 
@@ -69,6 +69,6 @@ def test_several_views_pick_the_most_uncertain_one_and_record_it(arm):
 
     views = [(maps, {"entropy": calm}, QueryMask(maps.shape)),
              (maps, {"entropy": unsure}, QueryMask(maps.shape))]
-    chosen = select_from_views(views, make_strategy("entropy", suppression="none"), feasibility,
+    chosen = select_from_views(views, EntropyStrategy(suppression="none"), feasibility,
                                kinematics, world, q_now, pre_contact, tool="poke_tip")
     assert chosen is not None and chosen.view == 1 and chosen.score == pytest.approx(0.9)

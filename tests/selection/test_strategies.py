@@ -6,14 +6,19 @@ import numpy as np
 import pytest
 
 from probefield.feasibility import QueryMask
+from probefield.plugin_host.discovery import _add_builtins
 from probefield.selection.strategies import (
     EntropyStrategy,
     known_strategies,
     make_strategy,
     propagate,
-    register_strategy,
     segment_keyframe,
 )
+from probefield_sdk.registry import ModeRegistry
+
+#: A registry holding only the core's own strategies, registered as the host registers them.
+BUILTINS = ModeRegistry(strict=True)
+_add_builtins(BUILTINS)
 
 RED_BOX = (slice(10, 30), slice(8, 30))
 BLUE_BOX = (slice(32, 52), slice(44, 72))
@@ -31,18 +36,15 @@ def two_boxes() -> dict[str, np.ndarray]:
 
 
 def test_registry_lists_builtins_and_rejects_unknown_names():
-    assert {"entropy", "random", "segment"} <= set(known_strategies())
+    assert {"entropy", "random", "segment"} <= set(known_strategies(BUILTINS))
     with pytest.raises(ValueError, match="entropy"):
-        make_strategy("nope")
+        make_strategy("nope", BUILTINS)
 
 
-def test_users_can_register_their_own_strategy():
-    class Corner:
-        def choose(self, view_maps, allowed, rng):
-            return (0, 0)
-
-    register_strategy("corner", Corner)
-    assert make_strategy("corner").choose({}, np.ones((2, 2), bool), None) == (0, 0)
+def test_the_builtin_strategies_come_through_the_plugin_hook_like_a_third_partys():
+    record = BUILTINS.plugins["probefield"]
+    assert record.status == "ok"
+    assert {"strategy:entropy", "strategy:random", "strategy:segment"} <= set(record.parts)
 
 
 def test_entropy_clipping_default_avoids_the_boundary_peak():
@@ -51,7 +53,8 @@ def test_entropy_clipping_default_avoids_the_boundary_peak():
     entropy[5, 3] = 0.6  # interior uncertainty, below 0.7 of max
     allowed = np.ones_like(entropy, bool)
     rng = np.random.default_rng(0)
-    assert make_strategy("entropy").choose({"entropy": entropy}, allowed, rng) == (5, 3)
+    entropy_rule = make_strategy("entropy", BUILTINS)
+    assert entropy_rule.choose({"entropy": entropy}, allowed, rng) == (5, 3)
 
 
 def test_entropy_respects_allowed_and_uses_uncertainty_for_continuous_heads():
@@ -70,7 +73,7 @@ def test_entropy_respects_allowed_and_uses_uncertainty_for_continuous_heads():
 def test_random_is_seeded_and_stays_in_allowed():
     allowed = np.zeros((30, 30), bool)
     allowed[5:10, 20:25] = True
-    strategy = make_strategy("random")
+    strategy = make_strategy("random", BUILTINS)
     picks = [strategy.choose({}, allowed, np.random.default_rng(s)) for s in range(20)]
     assert all(allowed[p] for p in picks)
     assert picks[0] == strategy.choose({}, allowed, np.random.default_rng(0))
@@ -82,7 +85,7 @@ def test_strategies_never_repeat_with_a_query_mask():
     rng = np.random.default_rng(1)
     entropy = np.random.default_rng(2).random((12, 12))
     for name in ("entropy", "random"):
-        strategy = make_strategy(name)
+        strategy = make_strategy(name, BUILTINS)
         seen = set()
         for _ in range(20):
             pixel = strategy.choose({"entropy": entropy}, qm.allowed, rng)
@@ -93,7 +96,7 @@ def test_strategies_never_repeat_with_a_query_mask():
 
 def test_segment_queries_each_box_once_near_its_centre_and_propagates():
     view = two_boxes()
-    strategy = make_strategy("segment", clusters=3)
+    strategy = make_strategy("segment", BUILTINS, clusters=3)
     allowed = np.ones((60, 80), bool)
     rng = np.random.default_rng(0)
     picks = []
@@ -108,14 +111,14 @@ def test_segment_queries_each_box_once_near_its_centre_and_propagates():
     # the interior pixel farthest from the boundary: the box centre, to a pixel or two
     assert abs(in_red[0][0] - 19.5) <= 1.5 and abs(in_red[0][1] - 18.5) <= 1.5
 
-    dense = strategy.propagate({in_red[0]: 1, in_blue[0]: 2})
+    dense = strategy.propagated_map(view, {in_red[0]: 1, in_blue[0]: 2})
     assert np.all(dense[RED_BOX] == 1) and np.all(dense[BLUE_BOX] == 2)
     assert np.all(dense[0:5, :] == -1)
 
 
 def test_segment_skips_disallowed_pixels_and_forget_reopens_a_segment():
     view = two_boxes()
-    strategy = make_strategy("segment", clusters=3)
+    strategy = make_strategy("segment", BUILTINS, clusters=3)
     allowed = np.ones((60, 80), bool)
     rng = np.random.default_rng(0)
     first = strategy.choose(view, allowed, rng)
@@ -180,9 +183,9 @@ def test_a_plugin_can_add_a_strategy_by_name():
 
 def test_segments_read_before_a_resume_are_not_read_again():
     view = two_boxes()
-    strategy = make_strategy("segment", clusters=3)
+    strategy = make_strategy("segment", BUILTINS, clusters=3)
     allowed = np.ones((60, 80), bool)
-    strategy.mark_read(view, [(20, 19), (70, 70)])  # a reading on the red box; one outside
+    strategy.views_changed(view, [(20, 19), (70, 70)])  # a reading on the red box; one outside
     rng = np.random.default_rng(0)
     picks = []
     while (pixel := strategy.choose(view, allowed, rng)) is not None:

@@ -91,7 +91,7 @@ def heavy_box(out: Path, seed: int = 0, pushes: int = 3, threads: int = 2, **ove
         body = sim.model.body(obj.name).id
         centre = sim.data.xpos[body].copy()
         rotation = sim.data.xmat[body].reshape(3, 3).copy()
-        view = experimenter.views[0]
+        view = experimenter.state.views[0]
         maps = render_view_maps(experimenter.trainer.field, view, config.selection.width,
                                 scene.scene.table.height, {})
         rendered = _face_profile(maps, centre, rotation, obj.shape.size)
@@ -106,10 +106,10 @@ def heavy_box(out: Path, seed: int = 0, pushes: int = 3, threads: int = 2, **ove
     errors = [b["relative_error"] for b in bins if b["relative_error"] is not None]
     measured = []
     for entry in RunRecord.open(out).interactions():
-        if not entry["success"]:
+        if not entry.success or entry.label is None:
             continue
-        local = rotation.T @ (np.asarray(entry["point"]) - centre)
-        measured.append({"y_m": float(local[1]), "measured_n": entry["label"]["value"],
+        local = rotation.T @ (np.asarray(entry.point) - centre)
+        measured.append({"y_m": float(local[1]), "measured_n": entry.label.value,
                          "model_n": _model_at(obj, float(local[1]))})
     return {"bins": bins, "mean_relative_error": float(np.mean(errors)) if errors else None,
             "bins_scored": len(errors), "pushes": measured, "status": metrics["status"],

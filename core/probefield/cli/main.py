@@ -18,6 +18,7 @@ from probefield.cli import (
     new_mode_cmd,
     plugin_cmds,
     plugins_cmd,
+    record_cmd,
     report_cmd,
     run_cmd,
     scenes_cmd,
@@ -25,7 +26,8 @@ from probefield.cli import (
 from probefield.cli.errors import CliError
 from probefield.plugin_host.preferences import PreferencesError
 
-COMMANDS = (run_cmd, report_cmd, bench_cmd, modes_cmd, plugins_cmd, new_mode_cmd, scenes_cmd)
+COMMANDS = (run_cmd, report_cmd, record_cmd, bench_cmd, modes_cmd, plugins_cmd, new_mode_cmd,
+            scenes_cmd)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -20,6 +20,7 @@ from probefield.field.heads import HeadSpec
 from probefield.field.network import PropertyField
 from probefield.maps.table_model import TableModel
 from probefield.maps.view_maps import ViewMaps, render_view_maps
+from probefield.robot.backend import SimulatorFacilities
 from probefield.scenes.schema import CategoricalProperty, Scene
 
 
@@ -72,18 +73,19 @@ def mean_uncertainty(maps: ViewMaps, head: str, table_height_margin: float = 0.0
     return float(maps.heads[head].score[objects].mean())
 
 
-def score_heldout(backend: Any, field_net: PropertyField, scene: Scene, width: int,
+def score_heldout(simulator: SimulatorFacilities, field_net: PropertyField, scene: Scene,
+                  width: int,
                   table_classes: dict[str, int], table: TableModel | None = None,
                   refine_iterations: int = 0) -> dict[str, Any]:
-    """Scores from the scene's fixed cameras, views the field never trained on ({} when the
-    backend has none), averaged over them."""
-    cameras = list(getattr(getattr(backend, "world", None), "view_cameras", []))
+    """Scores from the simulator's fixed cameras, views the field never trained on ({} when
+    it has none), averaged over them."""
+    cameras = simulator.evaluation_cameras()
     if not cameras:
         return {}
     scores: dict[str, list[float]] = {}
     for camera in cameras:
-        frame = backend.capture(camera)
-        view = ScanView(np.zeros(7), frame, -1, backend.ground_truth(frame))
+        frame = simulator.capture(camera)
+        view = ScanView(np.zeros(7), frame, -1, simulator.ground_truth(frame))
         maps = render_view_maps(field_net, view, width, scene.table.height, table_classes,
                                 table=table, refine_iterations=refine_iterations)
         for head, values in score_view(maps, scene, field_net.specs, width).items():

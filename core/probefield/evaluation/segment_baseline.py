@@ -24,7 +24,8 @@ from probefield.evaluation.scoring import truth_for_head
 from probefield.field.heads import HeadSpec
 from probefield.maps.table_model import TableMasks
 from probefield.scenes.schema import Scene
-from probefield.selection.strategies import SegmentStrategy, propagate
+from probefield.selection.strategies import propagate
+from probefield.selection.strategy_hooks import StrategyHooks
 
 Pixel = tuple[int, int]
 
@@ -58,31 +59,41 @@ def propagated_map(segments: NDArray[np.int32], readings: Mapping[Pixel, Any],
                    table_class: int | None = None) -> NDArray:
     """The baseline's label image: each reading over its segment, the table model's
     table pixels the table class; -1 (categorical) or NaN (continuous) elsewhere."""
-    categorical = spec.kind == "categorical"
-    values = {p: int(v) if categorical else float(v) for p, v in readings.items()}
-    labels = propagate(segments, values, -1 if categorical else np.nan)
-    if categorical and table is not None and table_class is not None:
+    values, fill = _typed(readings, spec)
+    return _with_table(propagate(segments, values, fill), spec, table, table_class)
+
+
+def _typed(readings: Mapping[Pixel, Any], spec: HeadSpec) -> tuple[dict[Pixel, Any], Any]:
+    """The readings as the head's type, and the fill where no reading reached."""
+    if spec.kind == "categorical":
+        return {p: int(v) for p, v in readings.items()}, -1
+    return {p: float(v) for p, v in readings.items()}, np.nan
+
+
+def _with_table(labels: NDArray, spec: HeadSpec, table: TableMasks | None,
+                table_class: int | None) -> NDArray:
+    if spec.kind == "categorical" and table is not None and table_class is not None:
         h, w = labels.shape
         on_table = (table.table & ~table.off_table)[:h, :w]
         labels[on_table] = table_class
     return labels
 
 
-def propagated_scores(strategy: SegmentStrategy, view: ScanView,
+def propagated_scores(strategy: StrategyHooks, view: ScanView,
                       readings: Iterable[tuple[NDArray, Any]], spec: HeadSpec,
                       scene: Scene, width: int, table: TableMasks | None = None,
                       table_class: int | None = None) -> dict[str, float]:
     """`propagated_miou` (or `propagated_l1`, `propagated_relative_error`) of the mode's
-    `readings` ((point, value) pairs) spread over the strategy's segments of `view`; {}
-    without ground truth."""
-    if view.truth is None:
+    `readings` ((point, value) pairs) spread by the strategy over `view` (its
+    `propagated_map`); {} without ground truth or for a strategy that does not propagate."""
+    if view.truth is None or not strategy.propagates:
         return {}
     truth = truth_for_head(scene, spec, view.truth, view.step(width))
     if truth is None:
         return {}
-    segments = strategy.segments_for(segment_images(view, width))
-    labels = propagated_map(segments, readings_in_view(readings, view, width), spec,
-                            table, table_class)
+    values, fill = _typed(readings_in_view(readings, view, width), spec)
+    spread = strategy.propagated_map(segment_images(view, width), values, fill)
+    labels = _with_table(spread, spec, table, table_class)
     if spec.kind == "categorical":
         return {"propagated_miou": miou(labels, truth)}
     errors = continuous_errors(np.nan_to_num(labels, nan=0.0), truth)

@@ -14,6 +14,7 @@ from probefield.feasibility.rules import OffBoundaries, ReachRule, WorkspaceRule
 from probefield.field.heads import HeadSpec
 from probefield.scenes.schema import Scene
 from probefield.selection.strategies import make_strategy
+from probefield.selection.strategy_hooks import StrategyHooks
 from probefield_sdk import CategoricalLabels, InteractionTarget, Pose
 from probefield_sdk.mode_parts import ModeParts, build_mode
 
@@ -30,7 +31,7 @@ class ActiveMode:
     parts: ModeParts
     head: HeadSpec
     feasibility: FeasibilityMask
-    strategy: Any
+    strategy: StrategyHooks
     queries: dict[int, QueryMask] = field(default_factory=dict)
     background: int | float | None = None
 
@@ -64,16 +65,6 @@ def label_name(parts: ModeParts, value: float) -> str:
     return f"{float(value):.3g} {space.unit}"
 
 
-def entropy_options(options: dict[str, Any], parts: ModeParts) -> dict[str, Any]:
-    """The entropy strategy's options for this mode: the run's, with the suppression, when
-    the run does not set it, chosen by the mode: the ridges along the map's boundaries are
-    kept for a mode whose readings are clean there (`boundary_readings`), eroded away for
-    one that acts on the surface."""
-    out = dict(options)
-    out.setdefault("suppression", "none" if parts.manifest.boundary_readings else "erode")
-    return out
-
-
 def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene: Scene
              ) -> ActiveMode:
     """Build a mode's parts for this run and refuse it (before anything moves) when the
@@ -96,12 +87,12 @@ def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene
                                               tuple(robot.workspace_high)),
              ReachRule((0.0, 0.0), config.selection.reach_m), OffBoundaries()]
     try:
-        strategy = make_strategy(config.strategy, registry,
-                                 **(entropy_options(config.strategy_options, parts)
-                                    if config.strategy == "entropy" else {}))
+        strategy = StrategyHooks(make_strategy(config.strategy, registry,
+                                               **config.strategy_options))
     except TypeError as exc:
         raise RunConfigError(f"strategy_options do not fit strategy "
                              f"{config.strategy!r}: {exc}") from None
+    strategy.for_mode(parts.manifest)
     space = parts.manifest.label_space
     background = None
     if space.background is not None:

@@ -11,17 +11,15 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Iterable, Sequence
-from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from probefield.camera.scan_view import ScanView, visible_pixel
 from probefield.experiment.active_mode import ActiveMode
 from probefield.field.trainer import FieldTrainer
 from probefield.maps.table_model import TableModel
+from probefield.record.interaction import Interaction
 from probefield.selection.selection_step import Selection
-from probefield.selection.strategies import SegmentStrategy
 
 log = logging.getLogger(__name__)
 
@@ -68,7 +66,8 @@ def place_measurement(trainer: FieldTrainer, views: Sequence[ScanView], mode: Ac
                       view: ScanView, selection: Selection, value: float, confidence: float,
                       width: int, all_views: bool) -> list[int]:
     """The measurement at its pixel, on the other views that see its point (`all_views`),
-    and (for the segment baseline) over its whole segment; the keyframes labelled."""
+    and over the region the strategy spreads a reading to (the segment baseline: its
+    segment); the keyframes labelled."""
     head = mode.head.name
     target = int(value) if mode.head.kind == "categorical" else value
     u, v = view.native_pixel(*selection.pixel, width)
@@ -81,42 +80,29 @@ def place_measurement(trainer: FieldTrainer, views: Sequence[ScanView], mode: Ac
     if all_views:
         labelled += anchor(trainer, views, selection.point, head, target, confidence,
                            skip={view.keyframe})
-    if isinstance(mode.strategy, SegmentStrategy) and mode.strategy.segments is not None:
-        segment = mode.strategy.segments[selection.pixel]
-        if segment >= 0:
-            step = view.step(width)
-            mask = np.kron(mode.strategy.segments == segment, np.ones((step, step), bool))
-            h, w = view.frame.depth.shape
-            full = np.zeros((h, w), bool)
-            full[: mask.shape[0], : mask.shape[1]] = mask[:h, :w]
-            try:
-                trainer.add_mask_label(view.keyframe, full, head, target, confidence)
-            except ValueError as exc:
-                log.warning("segment label not placed on keyframe %d: %s", view.keyframe, exc)
+    region = mode.strategy.label_region(selection.pixel)
+    if region is not None:
+        step = view.step(width)
+        mask = np.kron(region, np.ones((step, step), bool))
+        h, w = view.frame.depth.shape
+        full = np.zeros((h, w), bool)
+        full[: mask.shape[0], : mask.shape[1]] = mask[:h, :w]
+        try:
+            trainer.add_mask_label(view.keyframe, full, head, target, confidence)
+        except ValueError as exc:
+            log.warning("region label not placed on keyframe %d: %s", view.keyframe, exc)
     return labelled
 
 
-def reading_point(entry: dict[str, Any]) -> NDArray[np.float64]:
-    """Where a recorded reading was taken, to put it back on new keyframes: the surface the
-    capture measured at its pixel (`surface_point`), else its target `point`.
-
-    The target point comes from the field's rendered depth, which sits up to 2-3 cm behind
-    the measured surface while the field is young; after a re-scan such a point fails the
-    new captures' depth check (`visible_pixel`) and its label was lost.
-    """
-    point = entry.get("surface_point")
-    return np.asarray(point if point is not None else entry["point"], dtype=float)
-
-
 def replay_labels(trainer: FieldTrainer, views: Sequence[ScanView],
-                  modes: Iterable[ActiveMode], entries: Iterable[dict[str, Any]]) -> None:
+                  modes: Iterable[ActiveMode], entries: Iterable[Interaction]) -> None:
     """Put recorded measurements back on the current keyframes, by their 3D points."""
     by_mode = {m.id: m for m in modes}
     for entry in entries:
-        mode = by_mode.get(entry["mode"])
-        if mode is None or not entry["success"] or entry["label"] is None:
+        mode = by_mode.get(entry.mode)
+        if mode is None or not entry.success or entry.label is None:
             continue
-        value = entry["label"]["value"]
+        value = entry.label.value
         target = int(value) if mode.head.kind == "categorical" else float(value)
-        anchor(trainer, views, reading_point(entry), mode.head.name, target,
-               float(entry["label"]["confidence"]))
+        anchor(trainer, views, entry.reading_point(), mode.head.name, target,
+               float(entry.label.confidence))

@@ -1,28 +1,32 @@
 """When the scene changes under the loop: a mode that moves things, a disturbance
 (re-scan, labels replayed by their 3D points) and getting back to the view after acting.
 
-A mixin of `Experimenter` (`experimenter.py`), which owns the state named below.
+`replay` is the one way recorded interactions go back into a fresh set of views: after a
+scene-changing mode, a disturbance's re-scan and `--resume`.
 """
 
 from __future__ import annotations
 
 import logging
 from collections import Counter
-from typing import Any
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from probefield.camera.scan_view import ScanView
 from probefield.evaluation.segment_baseline import segment_images
 from probefield.experiment.active_mode import ActiveMode
-from probefield.experiment.disturbance import DisturbanceDetector, depth_disagreement
-from probefield.experiment.label_placement import anchor, reading_point, replay_labels
+from probefield.experiment.disturbance import DisturbanceDetector
+from probefield.experiment.label_placement import anchor, replay_labels
 from probefield.experiment.run_config import RunConfig
+from probefield.experiment.run_state import RunState
 from probefield.experiment.scan import capture_view, self_filtered
+from probefield.experiment.survey import Survey
 from probefield.feasibility.mask import QueryMask
 from probefield.field.trainer import FieldTrainer
+from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.selection.strategies import SegmentStrategy
+from probefield.record.interaction import Interaction
 from probefield_sdk import MotionFailed, Pose
 
 log = logging.getLogger(__name__)
@@ -31,24 +35,17 @@ log = logging.getLogger(__name__)
 REFIT_S = 5.0
 
 
-class SceneChanges:
+class SceneUpdate:
     """Keeps the views, labels and query masks true to the scene as it now is."""
 
-    config: RunConfig
-    backend: Any
-    trainer: FieldTrainer
-    robot: PlannedRobot
-    world: Any
-    mesh: Any
-    modes: list[ActiveMode]
-    views: list[ScanView]
-    entries: list[dict[str, Any]]
-    failures: Counter[str]
-    disturbance: DisturbanceDetector
-    rescans: int
-    _mesh_stale: bool
+    def __init__(self, config: RunConfig, robot: PlannedRobot, trainer: FieldTrainer,
+                 world: CollisionWorld, modes: Sequence[ActiveMode], survey: Survey,
+                 disturbance: DisturbanceDetector, on_phase: Callable[[str], None]) -> None:
+        self.config, self.robot, self.trainer, self.world = config, robot, trainer, world
+        self.modes, self.survey, self.disturbance = list(modes), survey, disturbance
+        self.on_phase = on_phase
 
-    def _return_to_view(self) -> None:
+    def return_to_view(self, state: RunState) -> None:
         """Back to the interaction view; if the planner refuses, lift the tool and go back
         checking against the table only.
 
@@ -56,7 +53,7 @@ class SceneChanges:
         there comes from a spurious blob of the field's mesh near the arm, and aborting the
         run for it would lose more than the backend's own contact stop risks.
         """
-        goal = self.views[0].q
+        goal = state.views[0].q
         try:
             self.robot.move_joints(goal)
             return
@@ -69,95 +66,97 @@ class SceneChanges:
                 self.robot.move_joints(goal)
             except MotionFailed as exc:
                 log.warning("still refused (%s); lifting the tool first", exc)
-                here = self.backend.tool_pose("poke_tip")
-                self.backend.move_to(Pose(here.position + [0.0, 0.0, 0.1], here.rotation),
-                                     tool="poke_tip")
+                backend = self.robot.backend
+                here = backend.tool_pose("poke_tip")
+                backend.move_to(Pose(here.position + [0.0, 0.0, 0.1], here.rotation),
+                                tool="poke_tip")
                 self.robot.move_joints(goal)
         finally:
-            if self.mesh is not None:
-                self.world.add_mesh("scene", self.mesh)
+            if state.mesh is not None:
+                self.world.add_mesh("scene", state.mesh)
 
-    def _look_again(self, mode: ActiveMode, index: int, latest: dict[str, Any]) -> bool:
+    def look_again(self, state: RunState, mode: ActiveMode, latest: Interaction) -> bool:
         """Capture the interaction view again: a new keyframe after a scene change, else
-        the disturbance test (and a re-scan when it fires). `latest`: the entry of the
-        interaction just done, not yet in `entries`, put back with them."""
-        view = self.views[0]
+        the disturbance test (and a re-scan when it fires); True: disturbed. `latest`: the
+        interaction just done, not yet in `state.entries`."""
         if mode.parts.manifest.changes_scene:
-            with self._timed("scan"):
-                fresh = capture_view(self.robot, view.q, self.trainer)
-                self.trainer.single_frame()
-                self.views = [fresh]
-                for m in self.modes:
-                    m.queries = {fresh.keyframe: self._replayed_queries(fresh)}
-                self._label_table()
-                if self.config.training.keep_labels_after_change:
-                    replay_labels(self.trainer, self.views, self.modes, self.entries)
-                    if latest["labelled_keyframes"]:
-                        value = latest["label"]["value"]
-                        target = int(value) if mode.head.kind == "categorical" else float(value)
-                        anchor(self.trainer, self.views, np.asarray(latest["point"]),
-                               mode.head.name, target, float(latest["label"]["confidence"]))
-            self._mesh_stale = True  # rebuilt once the field has trained on the new frame
+            with state.timed("scan"):
+                self._recapture(state, mode, latest)
+            state.mesh_stale = True  # rebuilt once the field has trained on the new frame
             return False
         if not self.config.disturbance.enabled:
             return False
-        if not self.disturbance.check(self._disagreement(self_filtered(self.robot,
-                                                                       self.backend.capture()))):
+        frame = self_filtered(self.robot, self.robot.backend.capture())
+        if not self.disturbance.check(self.survey.disagreement(state, frame)):
             return False
-        if self.rescans >= self.config.disturbance.max_rescans:
+        if state.rescans >= self.config.disturbance.max_rescans:
             log.warning("disturbance after interaction %d, but the re-scan budget (%d) is spent",
-                        index + 1, self.config.disturbance.max_rescans)
+                        latest.index, self.config.disturbance.max_rescans)
             return True
-        self.rescans += 1
-        self.on_phase(f"disturbance after interaction {index + 1}: re-scanning")
-        self._rescan(latest)
+        state.rescans += 1
+        self.on_phase(f"disturbance after interaction {latest.index}: re-scanning")
+        self.rescan(state, latest)
         return True
 
-    def _disagreement(self, frame: Any) -> float:
-        with self.trainer.lock:
-            return depth_disagreement(self.trainer.field, self.views[0], frame,
-                                      self.config.selection.width)
+    def _recapture(self, state: RunState, mode: ActiveMode, latest: Interaction) -> None:
+        """After a scene-changing interaction: the view's new capture is the only keyframe
+        (single-frame optimisation), with the earlier labels put back where they show."""
+        fresh = capture_view(self.robot, state.views[0].q, self.trainer)
+        self.trainer.single_frame()
+        state.views = [fresh]
+        for m in self.modes:
+            m.queries = {fresh.keyframe: self.replayed_query(state, fresh, state.entries)}
+        self.survey.label_table(state)
+        if self.config.training.keep_labels_after_change:
+            replay_labels(self.trainer, state.views, self.modes, state.entries)
+            if latest.labelled_keyframes and latest.label is not None:
+                value = latest.label.value
+                target = int(value) if mode.head.kind == "categorical" else float(value)
+                anchor(self.trainer, state.views, np.asarray(latest.point), mode.head.name,
+                       target, float(latest.label.confidence))
 
-    def _rescan(self, latest: dict[str, Any] | None = None) -> None:
+    def rescan(self, state: RunState, latest: Interaction | None = None) -> None:
         """Forget the keyframes (keep the weights), scan again, put the labels back (those
-        of `entries` and of `latest`)."""
+        of `state.entries` and of `latest`)."""
         with self.trainer.lock:
             self.trainer.keyframes.frames.clear()
         # the scene changed: more than a resume's refit, the weights know the old scene
-        self._scan_and_fit(max(REFIT_S, self.config.scan.geometry_s / 3))
-        self._replay(self.entries, latest)
+        self.survey.scan_and_fit(state, max(REFIT_S, self.config.scan.geometry_s / 3))
+        self.replay(state, state.entries, latest)
 
-    def _replay(self, entries: list[dict[str, Any]], latest: dict[str, Any] | None = None
-                ) -> None:
-        """Labels back by their 3D points, and the tried points masked, on the new views;
-        `latest` (an interaction not yet in `entries`) with them."""
+    def replay(self, state: RunState, entries: Sequence[Interaction],
+               latest: Interaction | None = None) -> None:
+        """Labels back by their 3D points, and the tried points masked, on the current
+        views; `latest` (an interaction not yet in `state.entries`) with them. On a resume
+        `entries` become the run's."""
         every = [*entries, *([latest] if latest is not None else [])]
-        replay_labels(self.trainer, self.views, self.modes, every)
+        replay_labels(self.trainer, state.views, self.modes, every)
         for mode in self.modes:
-            mode.queries = {v.keyframe: self._replayed_queries(v, every, mode.id)
-                            for v in self._query_views()}
-            if isinstance(mode.strategy, SegmentStrategy):
-                self._segments_read(mode, every)
-        if not self.entries:
-            self.entries = list(entries)
-            self.failures = Counter(e["reason"] for e in entries if not e["success"])
+            mode.queries = {v.keyframe: self.replayed_query(state, v, every, mode.id)
+                            for v in state.query_views()}
+            self._views_changed(state, mode, every)
+        if not state.entries:
+            state.entries = list(entries)
+            state.failures = Counter(e.reason for e in entries if not e.success)
 
-    def _segments_read(self, mode: ActiveMode, entries: list[dict[str, Any]]) -> None:
-        """The segment baseline's bookkeeping after a resume or a re-scan: the segments
-        holding the mode's earlier interactions (tried or read) are done."""
-        view, width = self._query_views()[0], self.config.selection.width
-        pixels = [view.selection_pixel(reading_point(e), width, visible=False)
-                  for e in entries if e["mode"] == mode.id]
-        mode.strategy.mark_read(segment_images(view, width), [p for p in pixels if p is not None])
+    def _views_changed(self, state: RunState, mode: ActiveMode,
+                       entries: Sequence[Interaction]) -> None:
+        """Tell the mode's strategy the views are new, and which of its pixels there were
+        tried already (the segment baseline then counts their segments as read)."""
+        view, width = state.query_views()[0], self.config.selection.width
+        pixels = [view.selection_pixel(e.reading_point(), width, visible=False)
+                  for e in entries if e.mode == mode.id]
+        mode.strategy.views_changed(segment_images(view, width),
+                                    [p for p in pixels if p is not None])
 
-    def _replayed_queries(self, view: ScanView, entries: list[dict[str, Any]] | None = None,
-                          mode_id: str | None = None) -> QueryMask:
+    def replayed_query(self, state: RunState, view: ScanView, entries: Sequence[Interaction],
+                       mode_id: str | None = None) -> QueryMask:
         """A fresh query mask of `view` with the points already tried masked."""
-        query = self._new_query(view)
-        for entry in entries if entries is not None else self.entries:
-            if mode_id is not None and entry["mode"] != mode_id:
+        query = self.survey.new_query(state, view)
+        for entry in entries:
+            if mode_id is not None and entry.mode != mode_id:
                 continue
-            pixel = view.selection_pixel(reading_point(entry), self.config.selection.width)
+            pixel = view.selection_pixel(entry.reading_point(), self.config.selection.width)
             if pixel is not None:
-                query.mark(*pixel, entry["reason"] or "tried", 2)
+                query.mark(*pixel, entry.reason or "tried", 2)
         return query

@@ -73,6 +73,7 @@ def load_plugins(
     switches = switches or PluginSwitches.from_environment()
     prefs = preferences if preferences is not None else load_preferences(preferences_file)
     registry = ModeRegistry(host_api=HOST_API, strict=switches.strict, preferred=prefs.prefer)
+    _add_builtins(registry)
     for plugin in installed_plugins() if plugins is None else plugins:
         why_not = _allowed(plugin, switches, prefs)
         if why_not:
@@ -92,6 +93,19 @@ def load_plugins(
             listed,
         )
     return registry
+
+
+def _add_builtins(registry: ModeRegistry) -> None:
+    """The core's own parts (its strategies), through the same hooks as any plugin's; the
+    plugin switches do not apply to them: they are part of the host."""
+    from probefield.selection import builtin_plugin
+
+    try:
+        version: str | None = metadata.version("probefield")
+    except metadata.PackageNotFoundError:  # run from a source tree without installing
+        version = None
+    registry.add_plugin(builtin_plugin.NAME, builtin_plugin, distribution="probefield",
+                        version=version)
 
 
 _shared: ModeRegistry | None = None

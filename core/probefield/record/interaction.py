@@ -47,6 +47,12 @@ class RecordedLabel(BaseModel):
     detail: dict[str, Any] = Field(default_factory=dict, description="What the converter "
                                    "measured on the way (slope, peak force, ...).")
 
+    @field_validator("value", mode="before")
+    @classmethod
+    def _plain(cls, value: Any) -> Any:
+        """A numpy integer stays an integer (pydantic would make it a float)."""
+        return value.item() if isinstance(value, np.generic) else value
+
 
 class Interaction(BaseModel):
     """One interaction: where the loop acted, what it measured and labelled, the map after."""

@@ -89,20 +89,20 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
                  "<th>point (m)</th><th>result</th><th>confidence</th><th>metrics after</th>"
                  "</tr>")
     for e in entries:
-        result = (html.escape(str(e["label"]["name"])) if e["success"] and e.get("label")
-                  else f"<span class='fail'>failed: {html.escape(str(e['reason']))}</span>")
-        confidence = _fmt(e["label"]["confidence"]) if e.get("label") else ""
-        after = ", ".join(f"{k} {_fmt(v)}" for k, v in (e.get("metrics") or {}).items()
+        result = (html.escape(e.label.name) if e.success and e.label
+                  else f"<span class='fail'>failed: {html.escape(str(e.reason))}</span>")
+        confidence = _fmt(e.label.confidence) if e.label else ""
+        after = ", ".join(f"{k} {_fmt(v)}" for k, v in e.metrics.items()
                           if "." in k and v is not None)
-        point = ", ".join(f"{x:.3f}" for x in e["point"])
-        parts.append(f"<tr><td>{e['index']}</td><td>{html.escape(e['mode'])}</td>"
-                     f"<td>{e['pixel']}</td><td>{point}</td><td>{result}</td>"
+        point = ", ".join(f"{x:.3f}" for x in e.point)
+        parts.append(f"<tr><td>{e.index}</td><td>{html.escape(e.mode)}</td>"
+                     f"<td>{list(e.pixel)}</td><td>{point}</td><td>{result}</td>"
                      f"<td>{confidence}</td><td>{after}</td></tr>")
     parts.append("</table><h2>Each interaction</h2>")
     for e in entries:
-        image = record.root / IMAGES / f"{e['index']:04d}.png"
+        image = record.root / IMAGES / f"{e.index:04d}.png"
         if image.exists():
-            parts.append(f"<p>#{e['index']}</p><img src='{_data_uri(image.read_bytes())}'>")
+            parts.append(f"<p>#{e.index}</p><img src='{_data_uri(image.read_bytes())}'>")
     parts.append("</body></html>")
     path = Path(out) if out is not None else record.root / "report.html"
     atomic_write(path, "\n".join(parts).encode())

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from probefield.record import images
+from probefield.record.interaction import Interaction
 
 
 class RerunUnavailable(RuntimeError):
@@ -30,17 +31,17 @@ class RerunSink:
         self.stream.save(str(path))
         self.points: list[list[float]] = []
 
-    def log_interaction(self, entry: dict[str, Any], maps: Any, head: str) -> None:
+    def log_interaction(self, entry: Interaction, maps: Any, head: str) -> None:
         rr, s = self.rr, self.stream
-        s.set_time("interaction", sequence=int(entry["index"]))
+        s.set_time("interaction", sequence=entry.index)
         s.log("view/rgb", rr.Image(np.ascontiguousarray(maps.rgb)))
         s.log("view/uncertainty", rr.Image(images._viridis(maps.heads[head].score)))
         prediction = maps.heads[head].prediction
         if maps.heads[head].probabilities is not None:
             s.log("view/prediction", rr.Image(images.classes_image(prediction)))
-        self.points.append(list(entry["point"]))
-        colour = [40, 170, 60] if entry["success"] else [210, 40, 40]
+        self.points.append(list(entry.point))
+        colour = [40, 170, 60] if entry.success else [210, 40, 40]
         s.log("scene/interactions", rr.Points3D(self.points, radii=0.005))
-        s.log("scene/last", rr.Points3D([entry["point"]], colors=[colour], radii=0.01,
-                                        labels=[str((entry["label"] or {}).get("name",
-                                                                              entry["reason"]))]))
+        s.log("scene/last", rr.Points3D([list(entry.point)], colors=[colour], radii=0.01,
+                                        labels=[entry.label.name if entry.label
+                                                else str(entry.reason)]))

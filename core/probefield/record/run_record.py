@@ -19,6 +19,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
+
+from probefield.record.interaction import Interaction, to_jsonable
 
 log = logging.getLogger(__name__)
 
@@ -47,21 +50,6 @@ def atomic_write(path: Path, data: bytes) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-
-
-def to_jsonable(value: Any) -> Any:
-    """numpy scalars and arrays (and nested containers of them) as plain JSON values."""
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
 
 
 class RunRecord:
@@ -95,27 +83,35 @@ class RunRecord:
 
     # -- interactions ---------------------------------------------------------------------
 
-    def append_interaction(self, entry: dict[str, Any]) -> None:
-        line = json.dumps(to_jsonable(entry), separators=(",", ":")) + "\n"
+    def append_interaction(self, entry: Interaction) -> None:
+        line = entry.to_json_line()
         with open(self.root / INTERACTIONS, "a", encoding="utf-8") as fh:
             fh.write(line)
             fh.flush()
             os.fsync(fh.fileno())
 
-    def interactions(self, repair: bool = False) -> list[dict[str, Any]]:
+    def interactions(self, repair: bool = False) -> list[Interaction]:
         """Finished interactions in order; a torn last line is dropped (and cut if `repair`)."""
         path = self.root / INTERACTIONS
         if not path.exists():
             return []
         raw = path.read_bytes()
-        out, good = [], 0
-        for line in raw.splitlines(keepends=True):
+        out: list[Interaction] = []
+        good = 0
+        for number, line in enumerate(raw.splitlines(keepends=True), start=1):
             if not line.endswith(b"\n"):
                 break
             try:
-                out.append(json.loads(line))
+                data = json.loads(line)
             except json.JSONDecodeError:
                 break
+            try:
+                out.append(Interaction.from_json(data))
+            except ValidationError as exc:
+                raise RecordError(f"{path}:{number}: not an interaction line "
+                                  f"({exc.error_count()} problem(s), first: "
+                                  f"{exc.errors()[0]['loc']}: {exc.errors()[0]['msg']}); "
+                                  "the record was written by another tool or edited") from None
             good += len(line)
         if good < len(raw):
             log.warning("%s: dropped a torn last line (%d bytes)", path, len(raw) - good)

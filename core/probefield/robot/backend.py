@@ -71,3 +71,31 @@ class RobotBackend(Protocol):
     def close(self) -> None:
         """Release hardware or renderer resources."""
         ...
+
+
+@runtime_checkable
+class SimulatorFacilities(Protocol):
+    """What only a simulator gives the loop: its clock, the truth behind a capture and
+    fixed cameras the field never trains on. Optional: the loop checks for it once, at the
+    start of a run, and a real robot simply lacks it (nothing is scored there)."""
+
+    def sim_time(self) -> float:
+        """Simulated seconds so far: the clock training while the arm moves is counted by."""
+        ...
+
+    def ground_truth(self, frame: RGBDFrame) -> dict[str, NDArray]:
+        """Per-pixel truth of every mapped property for a frame captured now."""
+        ...
+
+    def evaluation_cameras(self) -> list[str]:
+        """Names of the fixed cameras for held-out scores (`capture(name)` renders one)."""
+        ...
+
+    def capture(self, camera: str = ...) -> RGBDFrame:
+        """A capture from the wrist camera, or from the named fixed camera."""
+        ...
+
+
+def simulator_of(backend: RobotBackend) -> SimulatorFacilities | None:
+    """The backend as a simulator, or None for a robot that is not one."""
+    return backend if isinstance(backend, SimulatorFacilities) else None

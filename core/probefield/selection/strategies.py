@@ -2,15 +2,16 @@
 
 Built-ins: `entropy` (the paper's rule, default), `random` (the paper's ablation) and
 `segment` (the paper's class-agnostic baseline: segment the keyframe once, query near the
-centre of each segment, propagate each reading to its segment). A strategy only proposes a
+centre of each segment, propagate each reading to its segment), registered by
+`builtin_plugin.py` through the plugin hook like any other. A strategy only proposes a
 pixel; feasibility and the query mask are decided by the caller, passed in as `allowed`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import cv2
 import numpy as np
@@ -35,40 +36,19 @@ class Strategy(Protocol):
                rng: np.random.Generator) -> Pixel | None: ...
 
 
-StrategyFactory = Callable[..., Strategy]
-_REGISTRY: dict[str, StrategyFactory] = {}
+def known_strategies(registry: Any) -> list[str]:
+    """Every strategy the registry's plugins (the core's built-ins among them) registered."""
+    return sorted(registry.parts_of_kind("strategy"))
 
 
-def register_strategy(name: str, factory: StrategyFactory) -> None:
-    """Add (or replace) a strategy under `name`; `factory(**options)` builds it."""
-    _REGISTRY[name] = factory
-
-
-def _plugin_strategies(registry: Any) -> dict[str, str]:
-    if registry is None:
-        from probefield.plugin_host import shared_registry  # discovery only when asked
-
-        registry = shared_registry()
-    return registry.parts_of_kind("strategy")
-
-
-def known_strategies(registry: Any = None) -> list[str]:
-    """Built-in, in-process and plugin strategy names, sorted (for errors and listings)."""
-    return sorted({*_REGISTRY, *_plugin_strategies(registry)})
-
-
-def make_strategy(name: str, registry: Any = None, **options: Any) -> Strategy:
-    """Build the strategy called `name`: registered here or by a plugin's
-    `register_strategies` hook (imported on first use). Unknown names list the known ones."""
-    if name not in _REGISTRY:
-        plugins = _plugin_strategies(registry)
-        if name not in plugins:
-            known = ", ".join(known_strategies(registry))
-            raise ValueError(f"unknown strategy {name!r}; known: {known}")
-        from probefield_sdk.references import resolve_reference
-
-        register_strategy(name, resolve_reference(plugins[name]))
-    return _REGISTRY[name](**options)
+def make_strategy(name: str, registry: Any, **options: Any) -> Strategy:
+    """Build the strategy called `name` with `options`, importing it on first use; an
+    unknown name lists the known ones."""
+    strategies = registry.parts_of_kind("strategy")
+    if name not in strategies:
+        raise ValueError(f"unknown strategy {name!r}; known: "
+                         f"{', '.join(known_strategies(registry))}")
+    return registry.resolve(strategies[name], "strategy")(**options)
 
 
 def _score_map(view_maps: Mapping[str, NDArray]) -> NDArray[np.float64]:
@@ -86,23 +66,31 @@ class EntropyStrategy:
     `suppression` is 'clip' (the paper's default: values above `clip_fraction` of the max
     set to zero), 'gaussian' (blur with a kernel of `kernel_at_640` scaled to the width),
     'erode' (each pixel's minimum over a window of half that kernel: ridges vanish, broad
-    uncertain regions stay) or 'none'.
+    uncertain regions stay), 'none', or 'auto' (the default): chosen by the mode it serves
+    (`for_mode`), 'clip' before any.
     """
 
-    suppression: str = "clip"
+    suppression: str = "auto"
     clip_fraction: float = 0.7
     kernel_at_640: int = KERNEL_AT_640
 
     def __post_init__(self) -> None:
-        if self.suppression not in ("clip", "gaussian", "erode", "none"):
-            raise ValueError(f"suppression must be 'clip', 'gaussian', 'erode' or 'none', "
-                             f"got {self.suppression!r}")
+        if self.suppression not in ("auto", "clip", "gaussian", "erode", "none"):
+            raise ValueError(f"suppression must be 'auto', 'clip', 'gaussian', 'erode' or "
+                             f"'none', got {self.suppression!r}")
+
+    def for_mode(self, manifest: Any) -> None:
+        """'auto' suppression, decided by the mode: the ridges along the map's boundaries
+        are kept for a mode whose readings are clean there (`boundary_readings`), eroded
+        away for one that acts on the surface."""
+        if self.suppression == "auto":
+            self.suppression = "none" if manifest.boundary_readings else "erode"
 
     def choose(self, view_maps: Mapping[str, NDArray], allowed: BoolArray,
                rng: np.random.Generator) -> Pixel | None:
         score = _score_map(view_maps)
         finite = np.isfinite(score)
-        if self.suppression == "clip":
+        if self.suppression in ("clip", "auto"):
             score = clip_high(score, self.clip_fraction)
         elif self.suppression == "gaussian":
             score = gaussian_smooth(score, self.kernel_at_640)
@@ -233,6 +221,9 @@ class SegmentStrategy:
     the pixel infeasible, `forget(row, col)` makes its segment eligible again.
     """
 
+    #: The baseline segments one keyframe: it chooses in the first view only.
+    single_view: ClassVar[bool] = True
+
     clusters: int = 6
     depth_weight: float = 1.0
     min_area_px: int = 20
@@ -266,7 +257,7 @@ class SegmentStrategy:
                 return pixel
         return None
 
-    def mark_read(self, view_maps: Mapping[str, NDArray], pixels: Iterable[Pixel]) -> None:
+    def views_changed(self, view_maps: Mapping[str, NDArray], pixels: Iterable[Pixel]) -> None:
         """Count the segments of `view_maps` holding `pixels` as queried: the readings taken
         before a resume or a re-scan, so the baseline still reads each segment once."""
         segments = self.segments_for(view_maps)
@@ -280,13 +271,14 @@ class SegmentStrategy:
         if self.segments is not None:
             self.queried.pop(int(self.segments[row, col]), None)
 
-    def propagate(self, readings: Mapping[Pixel, Any], fill: Any = -1) -> NDArray:
-        """`propagate` over this strategy's current segments."""
-        if self.segments is None:
-            raise RuntimeError("no segments yet: call choose() on a keyframe first")
-        return propagate(self.segments, readings, fill)
+    def label_region(self, pixel: Pixel) -> NDArray[np.bool_] | None:
+        """A reading labels its whole segment (None off the segments, or before any)."""
+        if self.segments is None or self.segments[pixel] < 0:
+            return None
+        return self.segments == self.segments[pixel]
 
+    def propagated_map(self, view_maps: Mapping[str, NDArray], readings: Mapping[Pixel, Any],
+                       fill: Any = -1) -> NDArray:
+        """Each reading over its segment of `view_maps`: the paper's baseline map."""
+        return propagate(self.segments_for(view_maps), readings, fill)
 
-register_strategy("entropy", EntropyStrategy)
-register_strategy("random", RandomStrategy)
-register_strategy("segment", SegmentStrategy)

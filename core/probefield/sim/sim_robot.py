@@ -111,6 +111,10 @@ class SimRobot:
             )
         return self._cameras[camera].capture(self.data, self.rng, noise=noise)
 
+    def evaluation_cameras(self) -> list[str]:
+        """The scene's fixed cameras, for held-out scores."""
+        return list(self.world.view_cameras)
+
     def ground_truth(self, frame: RGBDFrame) -> dict[str, NDArray]:
         """Per-pixel truth of every mapped property for a frame captured now."""
         w = self.world

@@ -1,0 +1,71 @@
+"""What one run knows as it goes: its views, table model, interactions, curve and status.
+
+The loop's collaborators (`survey.py`, `target_choice.py`, `scene_changes.py`,
+`run_bookkeeping.py`) read and update this one object, handed to them explicitly, instead
+of sharing attributes of one `self`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from probefield.camera.scan_view import ScanView
+from probefield.maps.table_model import TableModel
+from probefield.record.interaction import Interaction
+
+#: How a run ended: `finished` (its interactions done), `confident` (the map is sure
+#: wherever a mode can act), `no_target` (nothing feasible left), `aborted` (too many
+#: failures in a row, or the robot cannot get back), `interrupted` (Ctrl-C), `error`.
+RunStatus = Literal["running", "finished", "confident", "no_target", "aborted",
+                    "interrupted", "error"]
+
+
+@dataclass
+class RunState:
+    """The run's changing state; `entries` are the interactions the record holds."""
+
+    table: TableModel
+    #: True: targets are chosen in the first view only (the paper; or a strategy that
+    #: needs one image, like the segment baseline); False: in every scan view.
+    first_view_only: bool
+    status: RunStatus = "running"
+    views: list[ScanView] = field(default_factory=list)
+    entries: list[Interaction] = field(default_factory=list)
+    curve: list[dict[str, Any]] = field(default_factory=list)
+    failures: Counter[str] = field(default_factory=Counter)
+    phase_s: Counter[str] = field(default_factory=Counter)
+    rescans: int = 0
+    #: The collision mesh the planner has now (None: the table box only).
+    mesh: Any = None
+    #: The field trained on a new keyframe whose mesh is not extracted yet.
+    mesh_stale: bool = False
+    #: Wall seconds of earlier sessions of this run (`--resume`), and this one's start.
+    previous_wall_s: float = 0.0
+    started: float = field(default_factory=time.perf_counter)
+    heldout: dict[str, Any] | None = None
+
+    def query_views(self) -> list[ScanView]:
+        """The views targets are chosen in."""
+        return self.views[:1] if self.first_view_only else list(self.views)
+
+    def wall_s(self) -> float:
+        return self.previous_wall_s + time.perf_counter() - self.started
+
+    def done(self, count_failed: bool) -> int:
+        """Interactions that count towards the run's budget."""
+        return len(self.entries) if count_failed else sum(1 for e in self.entries
+                                                          if e.success)
+
+    @contextmanager
+    def timed(self, phase: str) -> Iterator[None]:
+        """Add the block's wall time to `phase_s[phase]`."""
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.phase_s[phase] += time.perf_counter() - start

@@ -1,0 +1,102 @@
+"""Scan -> field: the scan's views, the table model, query masks, geometry, collision mesh.
+
+Run at the start, after a disturbance (a re-scan) and on `--resume`; each time the views
+are new, so the query masks and the table's labels are made afresh for them.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from probefield.camera.rgbd import RGBDFrame
+from probefield.camera.scan_view import ScanView
+from probefield.experiment.active_mode import ActiveMode
+from probefield.experiment.disturbance import DisturbanceDetector, depth_disagreement
+from probefield.experiment.label_placement import label_table
+from probefield.experiment.run_config import RunConfig
+from probefield.experiment.run_state import RunState
+from probefield.experiment.scan import scan
+from probefield.experiment.training_budget import TrainingBudget
+from probefield.feasibility.mask import QueryMask
+from probefield.field.geometry import extract_mesh
+from probefield.field.trainer import FieldTrainer
+from probefield.maps.mesh_box import mesh_box
+from probefield.maps.table_model import TableModel
+from probefield.motion.collision_world import CollisionWorld
+from probefield.motion.planned_robot import PlannedRobot
+from probefield.scenes.schema import Scene
+
+log = logging.getLogger(__name__)
+
+
+class Survey:
+    """Scans the scene into the field and keeps the planner's mesh of it."""
+
+    def __init__(self, config: RunConfig, scene: Scene, robot: PlannedRobot,
+                 trainer: FieldTrainer, budget: TrainingBudget, world: CollisionWorld,
+                 modes: Sequence[ActiveMode], disturbance: DisturbanceDetector,
+                 on_phase: Callable[[str], None]) -> None:
+        self.config, self.scene, self.robot, self.trainer = config, scene, robot, trainer
+        self.budget, self.world, self.modes = budget, world, list(modes)
+        self.disturbance, self.on_phase = disturbance, on_phase
+
+    def scan_and_fit(self, state: RunState, refit_s: float | None = None) -> None:
+        """Scan, label the table, train (`refit_s` when the weights are already trained)."""
+        c = self.config
+        self.on_phase("scanning")
+        with state.timed("scan"):
+            state.views = scan(self.robot, self.trainer, self.scene, c.scan.views,
+                               c.scan.radius_m, c.scan.height_m, c.seed)
+            state.table = TableModel.fit([v.frame for v in state.views],
+                                         self.scene.table.height)
+            for mode in self.modes:
+                mode.queries = {v.keyframe: self.new_query(state, v)
+                                for v in state.query_views()}
+            self.label_table(state)
+        seconds = min(refit_s, c.scan.geometry_s) if refit_s is not None else c.scan.geometry_s
+        rate = c.training.steps_per_second
+        self.on_phase(f"fitting geometry ({seconds:.0f} s)" if rate is None
+                      else f"fitting geometry ({round(seconds * rate)} steps)")
+        self.budget.train(seconds)
+        with state.timed("mesh"):
+            self.update_mesh(state)
+        self.disturbance.calibrate(self.disagreement(state, state.views[0].frame))
+
+    def new_query(self, state: RunState, view: ScanView) -> QueryMask:
+        """A query mask of `view` with the table (and what is too low to tell from it) out."""
+        width = self.config.selection.width
+        query = QueryMask(view.small_shape(width))
+        query.mark_mask(state.table.frame_masks(view.frame, view.step(width)).not_actionable,
+                        "table")
+        return query
+
+    def label_table(self, state: RunState) -> None:
+        label_table(self.trainer, state.views, state.table, self.modes,
+                    self.config.training.table_confidence)
+
+    def update_mesh(self, state: RunState) -> None:
+        """The field's surface above the table, as the planner's obstacle."""
+        mesh = self.extract_mesh(state, above_table=True)
+        if mesh is None:  # nothing above the table: only the table box remains
+            return
+        state.mesh = mesh
+        self.world.add_mesh("scene", mesh)
+        log.info("collision mesh: %d faces", len(mesh.faces))
+
+    def extract_mesh(self, state: RunState, above_table: bool) -> Any:
+        """The field's surface in the box `mesh_box` gives, or None (logged) if it is empty."""
+        low, high = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
+                             above_table)
+        try:
+            return extract_mesh(self.trainer.field, low, high, self.config.scan.mesh_resolution)
+        except ValueError as exc:
+            log.warning("no %s mesh: %s", "collision" if above_table else "record", exc)
+            return None
+
+    def disagreement(self, state: RunState, frame: RGBDFrame) -> float:
+        """How far `frame`'s depth disagrees with the field's, seen from the first view."""
+        with self.trainer.lock:
+            return depth_disagreement(self.trainer.field, state.views[0], frame,
+                                      self.config.selection.width)

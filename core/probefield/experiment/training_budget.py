@@ -1,0 +1,81 @@
+"""How much the field trains: budgets given in seconds, as wall time or as a step count.
+
+With `training.steps_per_second` a budget of S seconds is S x rate optimiser steps, so a
+run trains the same whatever else loads the machine (the bench relies on it). While the
+arm moves, training runs in a thread; on a simulator its budget is counted by the
+simulator's clock, so that too comes out the same on a loaded machine.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from probefield.experiment.run_config import TrainingConfig
+from probefield.field.trainer import FieldTrainer
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class MotionTime:
+    """Wall seconds of a motion, training thread included, owed training not."""
+
+    seconds: float = 0.0
+
+
+class TrainingBudget:
+    """Trains `trainer` for budgets in seconds; `clock`: the simulator's, None on a real arm."""
+
+    def __init__(self, trainer: FieldTrainer, config: TrainingConfig,
+                 clock: Callable[[], float] | None, phase_s: Counter[str]) -> None:
+        self.trainer, self.config, self.clock, self.phase_s = trainer, config, clock, phase_s
+
+    def train(self, seconds: float) -> float:
+        """Train for `seconds` of budget; the wall seconds it took."""
+        start = time.perf_counter()
+        rate = self.config.steps_per_second
+        if seconds > 0 and rate is None:
+            self.trainer.train(seconds=seconds)
+        elif seconds > 0 and round(seconds * rate) > 0:
+            self.trainer.train(iterations=round(seconds * rate))
+        elapsed = time.perf_counter() - start
+        self.phase_s["train"] += elapsed
+        return elapsed
+
+    def motion_budget(self) -> Callable[[], int] | None:
+        """With `steps_per_second` on a simulator, the steps the training while the arm
+        moves is worth so far: `motion_steps_per_second` per simulated second since now;
+        None: time-bound, as on a real arm."""
+        if self.config.steps_per_second is None or self.clock is None:
+            return None
+        rate, clock, start = self.config.motion_steps_per_second, self.clock, self.clock()
+        return lambda: round(rate * (clock() - start))
+
+    @contextmanager
+    def while_moving(self) -> Iterator[MotionTime]:
+        """Train in a thread while the block moves the arm, then train what the motion's
+        budget is still owed; the yielded `MotionTime` holds the block's wall seconds."""
+        timing = MotionTime()
+        start = time.perf_counter()
+        budget = self.motion_budget()
+        background = self.config.background
+        if background:
+            self.trainer.start_background(budget)
+        try:
+            yield timing
+        finally:
+            done = self.trainer.stop_background()
+            timing.seconds = time.perf_counter() - start
+            self.phase_s["act"] += timing.seconds
+        if background and budget is not None:
+            owed = budget()
+            log.debug("training while the arm moved: %d of %d steps", done, owed)
+            if owed > done:
+                start = time.perf_counter()
+                self.trainer.train(iterations=owed - done)
+                self.phase_s["train"] += time.perf_counter() - start
