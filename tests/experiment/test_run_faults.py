@@ -157,3 +157,29 @@ def test_rerun_without_its_package_is_refused_with_the_install_line(tmp_path, mo
                                  out=tmp_path / "run")
     with pytest.raises(SessionError, match=r"pip install 'probefield\[rerun\]'"):
         session.run()
+
+
+def test_a_part_that_raises_is_recorded_with_its_traceback_and_repeated_raising_stops_the_run(
+        tmp_path, monkeypatch):
+    """A bug in a mode is a failed interaction, not the end of the run; when it keeps
+    raising, the run stops as `mode_failing`, naming the mode, and stays resumable."""
+    from probefield_poke.primitive import PokePrimitive
+
+    calls = {"n": 0}
+    original = PokePrimitive.execute
+
+    def buggy(self, robot, target, sensor):
+        calls["n"] += 1
+        if calls["n"] >= 2:
+            return robot.no_such_method()  # what a third party's primitive may well do
+        return original(self, robot, target, sensor)
+
+    monkeypatch.setattr(PokePrimitive, "execute", buggy)
+    metrics, _ = small_run(tmp_path / "run", interactions=5, max_mode_errors=2)
+    entries = RunRecord.open(tmp_path / "run").interactions()
+    assert metrics["status"] == "mode_failing" and metrics["failing_mode"] == "poke"
+    assert [e.success for e in entries] == [True, False, False]
+    for entry in entries[1:]:
+        assert entry.reason == "primitive_error" and "AttributeError" in entry.message
+        assert "no_such_method" in entry.traceback
+    assert metrics["failures"] == {"primitive_error": 2}

@@ -111,7 +111,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"interrupted: continue with 'probefield run --resume {session.record.root}'",
               file=sys.stderr)
         return INTERRUPTED
-    return 1 if metrics["status"] == "aborted" else 0
+    if metrics["status"] == "mode_failing":
+        print(f"mode {metrics.get('failing_mode')!r} kept raising (its tracebacks are in "
+              f"{session.record.root}/interactions.jsonl); fix it, then continue with "
+              f"'probefield run --resume {session.record.root}'", file=sys.stderr)
+    return 1 if metrics["status"] in ("aborted", "mode_failing") else 0
 
 
 def dry_run(args: argparse.Namespace) -> int:

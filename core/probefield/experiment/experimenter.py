@@ -163,6 +163,7 @@ class Experimenter:
     def _loop(self) -> None:
         c, state = self.config, self.state
         consecutive = 0
+        raising: dict[str, int] = {}  # per mode, interactions in a row whose part raised
         for index in itertools.count(len(state.entries)):
             if state.done(c.count_failed) >= c.interactions:
                 return
@@ -190,6 +191,14 @@ class Experimenter:
             if state.status != "running":
                 return
             consecutive = 0 if entry.success else consecutive + 1
+            raising[mode.id] = raising.get(mode.id, 0) + 1 if entry.traceback else 0
+            if raising[mode.id] >= c.max_mode_errors:
+                log.error("mode %r: its parts raised in %d interactions in a row: stopping "
+                          "(fix the mode, then --resume %s)", mode.id, raising[mode.id],
+                          self.record.root)
+                state.status = "mode_failing"
+                state.failing_mode = mode.id
+                return
             if consecutive >= MAX_CONSECUTIVE_FAILURES:
                 log.error("%d interactions failed in a row: stopping", consecutive)
                 state.status = "aborted"
@@ -272,7 +281,7 @@ class Experimenter:
             score=selection.score, candidates=selection.candidates,
             rejected=selection.rejected, success=failure is None,
             reason=None if failure is None else failure[0],
-            message=None if failure is None else failure[1],
+            message=None if failure is None else failure[1], traceback=outcome.traceback,
             label=None if label is None or failure is not None else RecordedLabel(
                 value=label.value, name=label_name(mode.parts, label.value),
                 confidence=label.confidence, detail=label.detail),

@@ -96,6 +96,8 @@ class RunBook:
             "failures": dict(state.failures), "rescans": state.rescans,
             "wall_s": state.wall_s(), "phase_s": dict(state.phase_s),
         }
+        if state.failing_mode is not None:
+            run["failing_mode"] = state.failing_mode
         return run_metrics(run, state.curve, self.trainer.heads, state.heldout)
 
     def write_metrics(self, state: RunState) -> None:

@@ -137,6 +137,11 @@ class RunConfig(_Model):
                                "sensor fault) count towards `interactions`, as the paper's "
                                "interaction counts do; False: go on until that many "
                                "succeed (the stop after 8 failures in a row still holds).")
+    max_mode_errors: int = Field(3, ge=1, description="Interactions in a row whose mode part "
+                                 "(primitive, sensor or converter) raised, after which the "
+                                 "run stops as `mode_failing`, naming the mode: a bug will "
+                                 "not fix itself, and the record stays resumable once the "
+                                 "mode is fixed.")
     strategy: str = Field("entropy", description="entropy, random, segment or a plugin's.")
     strategy_options: dict[str, Any] = Field(
         default_factory=dict,

@@ -20,9 +20,10 @@ from probefield.record.interaction import Interaction
 
 #: How a run ended: `finished` (its interactions done), `confident` (the map is sure
 #: wherever a mode can act), `no_target` (nothing feasible left), `aborted` (too many
-#: failures in a row, or the robot cannot get back), `interrupted` (Ctrl-C), `error`.
+#: failures in a row, or the robot cannot get back), `mode_failing` (a mode's part kept
+#: raising), `interrupted` (Ctrl-C), `error`.
 RunStatus = Literal["running", "finished", "confident", "no_target", "aborted",
-                    "interrupted", "error"]
+                    "mode_failing", "interrupted", "error"]
 
 
 @dataclass
@@ -48,6 +49,8 @@ class RunState:
     previous_wall_s: float = 0.0
     started: float = field(default_factory=time.perf_counter)
     heldout: dict[str, Any] | None = None
+    #: With status `mode_failing`: the mode whose parts kept raising.
+    failing_mode: str | None = None
 
     def query_views(self) -> list[ScanView]:
         """The views targets are chosen in."""
