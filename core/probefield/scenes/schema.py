@@ -287,6 +287,17 @@ class Scene(_Model):
         return self
 
 
+class PlanningScene(Scene):
+    """The scene the loop plans in when its objects are unknown: a real cell's table,
+    robot base and workspace, validated like a scene file but with no objects.
+
+    On a real robot the objects are what the scan is for, and there is nothing to simulate
+    or score them against, so an empty `objects` is the one difference from a scene file.
+    """
+
+    objects: list[SceneObject] = Field(default_factory=list)
+
+
 def _check_property(
     scene: Scene, name: str, prop: CategoricalProperty | ContinuousProperty
 ) -> None:
