@@ -46,7 +46,7 @@ def _write(path: Path, data: dict) -> Path:
 def test_franka_without_a_cell_is_refused_with_how_to_give_one(tmp_path, capsys) -> None:
     assert main(["run", "--robot", "franka", "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err
-    assert "--robot-config real.yaml" in err and "franka:" in err
+    assert "--robot-config real.yaml" in err and "robot: {kind: franka, cell: real.yaml}" in err
     assert not (tmp_path / "r").exists()
 
 
@@ -57,12 +57,19 @@ def test_a_bad_cell_names_its_file_and_field_and_exits_2(tmp_path, capsys) -> No
     assert code == 2
     assert f"{bad}: limits.max_contact_force: Input should be greater than 0" in (
         capsys.readouterr().err)
-    # the same cell inline in a run config: the run config file and the `franka.` path
-    run = _write(tmp_path / "run.yaml", {"robot": "franka",
-                                         "franka": {**CELL, "robot_ip": "1.2.3.4"}})
+    # the same cell inline in a run config: the run config file and the YAML path in it
+    run = _write(tmp_path / "run.yaml", {"robot": {"kind": "franka",
+                                                   "cell": {**CELL, "robot_ip": "1.2.3.4"}}})
     assert main(["run", "--config", str(run), "--out", str(tmp_path / "r2")]) == 2
-    assert "franka.robot_ip: Extra inputs are not permitted" in capsys.readouterr().err
-    assert not (tmp_path / "r1").exists() and not (tmp_path / "r2").exists()
+    assert f"{run}: robot.cell.robot_ip: Extra inputs are not permitted" in (
+        capsys.readouterr().err)
+    # and in the older spelling (top-level `franka:`), named in today's (`robot.cell`)
+    old = _write(tmp_path / "old.yaml", {"robot": "franka",
+                                         "franka": {**CELL, "robot_ip": "1.2.3.4"}})
+    assert main(["run", "--config", str(old), "--out", str(tmp_path / "r3")]) == 2
+    assert f"{old}: robot.cell.robot_ip: Extra inputs are not permitted" in (
+        capsys.readouterr().err)
+    assert not any((tmp_path / r).exists() for r in ("r1", "r2", "r3"))
 
 
 def test_the_cell_file_itself_may_be_given_as_the_config(tmp_path, capsys) -> None:
@@ -76,25 +83,28 @@ def test_the_cell_file_itself_may_be_given_as_the_config(tmp_path, capsys) -> No
     good = _write(tmp_path / "good.yaml", CELL)
     session = RunSession.prepare(config_file=good, overrides={"robot": "franka"},
                                  out=tmp_path / "r2")
-    assert session.config.franka == str(good.resolve())
-    assert session.config.robot == "franka" and session.config.modes == ["poke"]
+    assert session.config.robot.cell_file == good.resolve()
+    assert session.config.robot.kind == "franka" and session.config.modes == ["poke"]
+    assert session.config.robot.cell.workspace.max == (1.0, 0.6, 1.0)
 
 
 def test_a_relative_cell_path_is_taken_from_the_run_config_and_recorded_absolute(
         tmp_path) -> None:
     from probefield.experiment.run_config import dump_run_config, load_run_config
-    from probefield.experiment.session import load_cell, real_scene
 
     (tmp_path / "lab").mkdir()
-    _write(tmp_path / "lab" / "real.yaml", {**CELL, "table_size": [0.8, 0.6]})
-    run = _write(tmp_path / "lab" / "run.yaml", {"robot": "franka", "franka": "real.yaml"})
-    config = load_run_config(run)
-    assert config.franka == str((tmp_path / "lab" / "real.yaml").resolve())
-    assert load_run_config(None, **yaml.safe_load(dump_run_config(config))).franka == (
-        config.franka)
-    scene = real_scene(load_cell(config))
-    assert scene.objects == [] and scene.table.size == (0.8, 0.6)
-    assert scene.robot.workspace_low == (-0.1, -0.6, -0.01)
+    cell_file = _write(tmp_path / "lab" / "real.yaml", {**CELL, "table_size": [0.8, 0.6]})
+    for spelling in ({"robot": {"kind": "franka", "cell": "real.yaml"}},
+                     {"robot": "franka", "franka": "real.yaml"}):  # today's and the older
+        run = _write(tmp_path / "lab" / "run.yaml", spelling)
+        config = load_run_config(run)
+        assert config.robot.cell_file == cell_file.resolve()
+        recorded = yaml.safe_load(dump_run_config(config))
+        assert recorded["robot"] == {"kind": "franka", "cell": str(cell_file.resolve())}
+        assert load_run_config(None, **recorded) == config
+        scene = config.robot.planning_scene(config.scene).scene
+        assert scene.objects == [] and scene.table.size == (0.8, 0.6)
+        assert scene.robot.workspace_low == (-0.1, -0.6, -0.01)
 
 
 def test_the_first_motion_is_not_confirmed_without_a_terminal(monkeypatch, capsys) -> None:
@@ -165,7 +175,8 @@ def test_real_run_scans_and_pokes_twice_through_franky(tmp_path, capsys) -> None
             "limits": {"relative_dynamics_factor": 1.0, "max_speed_scale": 1.0},
         })
         run = _write(tmp_path / "run.yaml", {
-            "robot": "franka", "franka": cell.name, "modes": ["poke"], "interactions": 2,
+            "robot": {"kind": "franka", "cell": cell.name}, "modes": ["poke"],
+            "interactions": 2,
             # the poke's own defaults (10 mm/s, stop at 15 N), as a first run on the arm
             "scan": {"views": 4, "geometry_s": 10.0},
             "training": {"per_interaction_s": 1.0, "background": False}, "threads": 1,

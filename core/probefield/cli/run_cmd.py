@@ -4,8 +4,8 @@ With no arguments it runs the default demo: the rigidity scene with the poke mod
 interactions. Flags override fields of `--config FILE` (a YAML run config); the resolved
 config is written to the record. `--resume DIR` continues a record where it stopped.
 `--robot franka` runs on the real arm described by the cell's real.yaml (`--robot-config`
-or the run config's `franka:`); it shows the planned scan and asks before the first motion
-unless `--yes`, and `--dry-run` only plans and shows it.
+or the run config's `robot.cell`); it shows the planned scan and asks before the first
+motion unless `--yes`, and `--dry-run` only plans and shows it.
 """
 
 from __future__ import annotations
@@ -13,12 +13,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from probefield.cli.errors import CliError
-from probefield.experiment.run_config import RunConfigError
+from probefield.config.errors import ConfigError
 
 #: Exit code of a run stopped by Ctrl-C (the shell's convention for SIGINT).
 INTERRUPTED = 130
@@ -35,7 +36,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--strategy", help="entropy, random, segment or a plugin's strategy")
     p.add_argument("--preset", choices=("default", "paper"), help="neural-field preset")
     p.add_argument("--seed", type=int)
-    p.add_argument("--robot", choices=("sim", "franka"))
+    p.add_argument("--robot", metavar="KIND",
+                   help="sim (the default), franka, or a registered backend's kind")
     p.add_argument("--robot-config", dest="robot_config", metavar="FILE",
                    help="the real cell's real.yaml (robot franka; docs/real-robot.md)")
     p.add_argument("--dry-run", action="store_true", dest="dry_run",
@@ -63,7 +65,10 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
     return {"scene": args.scene, "modes": args.modes, "interactions": args.interactions,
             "strategy": args.strategy, "preset": args.preset, "seed": args.seed,
-            "robot": args.robot, "franka": args.robot_config,
+            "robot.kind": args.robot,
+            # typed here, so meant from here, not from the run config's folder
+            "robot.cell": None if args.robot_config is None else str(
+                Path(args.robot_config).resolve()),
             "device": args.device, "threads": args.threads,
             "scan.geometry_s": args.geometry_s,
             "training.per_interaction_s": args.train_s,
@@ -86,13 +91,13 @@ def run(args: argparse.Namespace) -> int:
         session = RunSession.prepare(
             config_file=args.config, overrides=_overrides(args), out=args.out,
             resume=args.resume)
-    except (RunConfigError, RecordError, SessionError) as exc:
+    except (ConfigError, RecordError, SessionError) as exc:
         raise CliError(str(exc)) from None
     progress = Progress(session.config.interactions, quiet=args.quiet)
     if not args.quiet:
         print(f"probefield run: {session.describe()}")
         print(f"record: {session.record.root}")
-    confirm = None if args.yes or session.config.robot != "franka" else ask_before_moving
+    confirm = None if args.yes or not session.confirms_first_motion else ask_before_moving
     try:
         metrics = session.run(on_event=progress.event, on_phase=progress.phase,
                               confirm=confirm)
@@ -123,7 +128,7 @@ def dry_run(args: argparse.Namespace) -> int:
     try:
         session = RunSession.for_dry_run(config_file=args.config, overrides=_overrides(args))
         plan = session.dry_run()
-    except (RunConfigError, SessionError) as exc:
+    except (ConfigError, SessionError) as exc:
         raise CliError(str(exc)) from None
     print(f"probefield run --dry-run: {session.describe()}")
     print(format_plan(plan))

@@ -11,10 +11,16 @@ from pathlib import Path
 from typing import Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from probefield.config.errors import ConfigError
+from probefield.config.kinds import detect_kind
+from probefield.config.loading import read_yaml, validate_model
+from probefield.experiment.robot_config import RobotConfig, SimRobotConfig, normalise_robot
+from probefield.robot.franka.config import RealConfigError, RealRobotConfig
 
 
-class RunConfigError(ValueError):
+class RunConfigError(ConfigError):
     """A run config file or flag is invalid; the message names the file and field."""
 
 
@@ -145,11 +151,11 @@ class RunConfig(_Model):
         "clean on a boundary (spectro), else 'erode').")
     preset: Literal["default", "paper"] = "default"
     seed: int = 0
-    robot: Literal["sim", "franka"] = "sim"
-    franka: str | dict[str, Any] | None = Field(
-        None, description="robot: franka: the cell's real.yaml (a path, relative to this "
-        "file) or its fields inline; it gives the table and the workspace the scene gives in "
-        "simulation (docs/real-robot.md).")
+    robot: RobotConfig = Field(
+        default_factory=SimRobotConfig, description="Which robot: `{kind: sim}` (in `scene`), "
+        "`{kind: franka, cell: real.yaml}` (the real arm in its cell, docs/real-robot.md) or "
+        "a registered backend's `{kind: ..., options: {...}}`. The older `robot: sim|franka` "
+        "with a top-level `franka:` cell still loads.")
     device: str = Field("cpu", description="Torch device of the field: cpu, cuda, cuda:N.")
     threads: int | None = Field(None, ge=1, description="Torch CPU threads; None: torch's.")
     images: bool = Field(True, description="Write the per-interaction PNGs.")
@@ -162,6 +168,11 @@ class RunConfig(_Model):
     selection: SelectionConfig = Field(default_factory=SelectionConfig)
     disturbance: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _older_robot_fields(cls, data: Any) -> Any:
+        return normalise_robot(data) if isinstance(data, dict) else data
+
     @field_validator("modes")
     @classmethod
     def _distinct(cls, modes: list[str]) -> list[str]:
@@ -170,55 +181,75 @@ class RunConfig(_Model):
         return modes
 
 
-def _problems(exc: ValidationError) -> str:
-    return "; ".join(f"{'.'.join(str(p) for p in e['loc']) or '(top level)'}: {e['msg']}"
-                     for e in exc.errors())
-
-
 def load_run_config(path: str | Path | None = None, **overrides: Any) -> RunConfig:
     """The config in `path` (or the defaults), with dotted-key overrides applied.
 
     `overrides` maps field paths such as `interactions` or `scan.geometry_s` to values;
     None values are skipped, so argparse defaults of None leave the file's values alone.
+    `robot` (a kind) and `franka` (a cell) are the older spellings of `robot.kind` and
+    `robot.cell`. A robot cell's own real.yaml given as `path` with the robot franka is
+    that run's cell, the rest defaults (`probefield run --robot franka --config real.yaml`).
     """
+    overrides = _newer_spelling({k: v for k, v in overrides.items() if v is not None})
     data: dict[str, Any] = {}
-    where = "the command line"
+    source: str | Path = "the command line"
+    base: Path | None = None
     if path is not None:
-        where = str(path)
-        try:
-            loaded = yaml.safe_load(Path(path).read_text())
-        except FileNotFoundError:
-            raise RunConfigError(f"run config {path}: no such file") from None
-        except yaml.YAMLError as exc:
-            raise RunConfigError(f"run config {path}: not valid YAML ({exc})") from None
-        if loaded is not None and not isinstance(loaded, dict):
-            raise RunConfigError(f"run config {path}: the top level must be a mapping")
-        data = loaded or {}
-    for key, value in overrides.items():
-        if value is None:
+        path = Path(path)
+        source, base = path, path.resolve().parent
+        data = read_yaml(path, allow_empty=True, error=RunConfigError)
+        kind = detect_kind(data)
+        if kind == "scene":
+            raise RunConfigError(f"{path}: a scene file (it has `objects`), not a run config: "
+                                 "pass it as --scene (or `scene:` in a run config)")
+        if kind == "cell":
+            data = _cell_as_run(path, data, overrides)
+    for key, value in sorted(overrides.items(), key=lambda item: item[0] != "robot.kind"):
+        if key == "robot.kind":
+            data = _with_robot_kind(data, value)
             continue
         node = data
         *parents, leaf = key.split(".")
         for part in parents:
-            node = node.setdefault(part, {})
+            if not isinstance(node.get(part), dict):
+                node[part] = {"kind": node[part]} if part == "robot" and part in node else {}
+            node = node[part]
         node[leaf] = value
-    try:
-        config = RunConfig.model_validate(data)
-    except ValidationError as exc:
-        raise RunConfigError(f"run config from {where}: {_problems(exc)}") from None
-    return _absolute_cell_paths(config, Path(path).parent if path is not None else Path.cwd())
+        if key == "robot.cell":
+            data.pop("franka", None)  # the command line's cell wins over the file's
+    # in today's spelling before validating, so every error names a path that exists in it
+    data = normalise_robot(data)
+    return validate_model(RunConfig, data, source=source, base_dir=base, error=RunConfigError)
 
 
-def _absolute_cell_paths(config: RunConfig, base: Path) -> RunConfig:
-    """A relative `franka` file (or inline `urdf`) is meant from where it was written: make
-    it absolute, so the recorded config and `--resume` find it from any directory."""
-    cell = config.franka
-    if isinstance(cell, str) and not Path(cell).is_absolute():
-        cell = str((base / cell).resolve())
-    elif isinstance(cell, dict) and isinstance(cell.get("urdf"), str) and not Path(
-            cell["urdf"]).is_absolute():
-        cell = {**cell, "urdf": str((base / cell["urdf"]).resolve())}
-    return config if cell is config.franka else config.model_copy(update={"franka": cell})
+def _newer_spelling(overrides: dict[str, Any]) -> dict[str, Any]:
+    out = dict(overrides)
+    if isinstance(out.get("robot"), str):
+        out["robot.kind"] = out.pop("robot")
+    if "franka" in out:
+        out["robot.cell"] = out.pop("franka")
+    return out
+
+
+def _with_robot_kind(data: dict[str, Any], kind: str) -> dict[str, Any]:
+    """Another robot kind than the file's replaces its robot section (a franka's cell
+    means nothing to the simulator); the same kind keeps it."""
+    robot = data.get("robot")
+    current = robot.get("kind", "sim") if isinstance(robot, dict) else robot or "sim"
+    if current == kind:
+        return data
+    return {**data, "robot": {"kind": kind}}
+
+
+def _cell_as_run(path: Path, data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """A real.yaml given as the run config: the run's franka cell, read from `data` (the
+    file is read once), its problems named by its own fields."""
+    if overrides.get("robot.kind") != "franka":
+        raise RunConfigError(f"{path}: a robot cell (it has `workspace`), not a run config: "
+                             "run it with --robot franka, or give it as --robot-config")
+    cell = validate_model(RealRobotConfig, data, source=path, base_dir=path.resolve().parent,
+                          error=RealConfigError)
+    return {"robot": {"kind": "franka", "cell": cell, "cell_file": path.resolve()}}
 
 
 def dump_run_config(config: RunConfig) -> str:

@@ -87,4 +87,4 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
         log.info("scan view %d: %s", index, planned.refused or
                  f"{len(planned.waypoints)} waypoint(s)")
         transfers.append(planned)
-    return MotionPlan(config.robot, start, transfers, tuple(backend.tool_frames), s.views)
+    return MotionPlan(config.robot.kind, start, transfers, tuple(backend.tool_frames), s.views)

@@ -4,10 +4,13 @@ Everything that can be wrong with the input (unknown scene, mode or strategy, a 
 without a capability a mode needs, an output folder in use, an invalid `real.yaml`) is
 found here, before the robot moves, and raised as one `SessionError` naming what to fix.
 
-On the real Franka (`robot: franka`) the table and workspace come from the cell's
-`real.yaml` instead of a scene file, the scan is planned here first so the operator can
-see it (`plan_scan`: the dry run, and what the first-motion confirmation shows), and a
-lost connection ends the run with its record closed and resumable (`RunStopped`).
+What differs between robots is the run config's `robot:` variant's to say (the scene the
+loop plans in, the record's name, whether the first motion waits for the operator) and
+the backend is built by `probefield.backends` from it, so nothing here asks which robot
+it is. Where the first motion needs confirming (the real Franka) the scan is planned here
+first so the operator can see it (`plan_scan`: the dry run, and what the confirmation
+shows), and a lost connection ends the run with its record closed and resumable
+(`RunStopped`).
 """
 
 from __future__ import annotations
@@ -18,8 +21,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from probefield.backends import BackendInputs, UnknownBackend, build_backend, factory_for
+from probefield.config.errors import ConfigError
 from probefield.experiment.experimenter import (
     Experimenter,
     InteractionEvent,
@@ -36,10 +39,7 @@ from probefield.experiment.run_config import (
 from probefield.experiment.scan_plan import MotionPlan, plan_scan
 from probefield.record.run_record import RunRecord, atomic_write
 from probefield.robot.backend import RobotUnavailable
-from probefield.robot.franka.config import RealConfigError, RealRobotConfig, parse_real_config
-from probefield.robot.franka.config import load_real_config as _load_real_file
-from probefield.scenes.loading import LoadedScene, SceneError, load_scene
-from probefield.scenes.schema import RobotBase, Scene, Table
+from probefield.scenes.loading import LoadedScene
 from probefield_sdk.mode_parts import ModeSettingsError
 from probefield_sdk.registry import UnknownMode
 
@@ -61,39 +61,6 @@ class RunStopped(RuntimeError):
     """The run ended early because the robot went away; the record is closed and resumable."""
 
 
-#: Name of the scene a real-robot run reports (the record's folder name and metrics).
-REAL_SCENE_NAME = "franka"
-
-
-def load_cell(config: RunConfig) -> RealRobotConfig:
-    """The real-robot cell of a `robot: franka` run: its `franka:` file or inline fields."""
-    cell = config.franka
-    if cell is None:
-        raise SessionError("robot 'franka' needs the cell's real.yaml: pass --robot-config "
-                           "real.yaml, or set `franka: real.yaml` (or the fields inline) in "
-                           "the run config (docs/real-robot.md)")
-    try:
-        if isinstance(cell, str):
-            return _load_real_file(cell)
-        return parse_real_config(cell, "run config", Path.cwd(), prefix="franka.")
-    except RealConfigError as exc:
-        raise SessionError(str(exc)) from None
-
-
-def real_scene(cell: RealRobotConfig) -> Scene:
-    """The scene the loop plans in on the real robot: the cell's table and workspace.
-
-    Objects are unknown on a real robot (that is what the scan is for) and so is their
-    ground truth, which is why the loop scores nothing there. `Scene` validates a scene
-    *file*, which must have objects to simulate, so the whole is built unvalidated from
-    parts that each validate.
-    """
-    table = Table(size=cell.table_size, height=cell.table_height, center=cell.table_center)
-    robot = RobotBase(workspace_low=cell.workspace.min, workspace_high=cell.workspace.max)
-    return Scene.model_construct(name=REAL_SCENE_NAME, description="real robot cell",
-                                 table=table, robot=robot, objects=[])
-
-
 @contextlib.contextmanager
 def _no_traceback_for(kind: type[BaseException]) -> Iterator[None]:
     """Log a `kind` error the loop reports as one line, not a traceback: a lost robot is an
@@ -110,25 +77,6 @@ def _no_traceback_for(kind: type[BaseException]) -> Iterator[None]:
         yield
     finally:
         logger.removeFilter(strip)
-
-
-def _cell_given_as_config(config_file: str | Path | None, overrides: dict[str, Any],
-                          ) -> tuple[str | Path | None, dict[str, Any]]:
-    """`--robot franka --config real.yaml`: a file with a top-level `workspace` is the
-    cell's setup, not a run config, so it becomes the run's `franka:` cell (the defaults
-    stand for the run itself)."""
-    if (config_file is None or overrides.get("robot") != "franka"
-            or overrides.get("franka") is not None):
-        return config_file, overrides
-    try:
-        data = yaml.safe_load(Path(config_file).read_text())
-    except (OSError, yaml.YAMLError):
-        return config_file, overrides  # load_run_config says what is wrong with it
-    if isinstance(data, dict) and "workspace" in data:
-        log.info("%s is a robot cell (it has `workspace`): using it as the run's franka cell",
-                 config_file)
-        return None, {**overrides, "franka": str(Path(config_file).resolve())}
-    return config_file, overrides
 
 
 class RunSession:
@@ -155,7 +103,6 @@ class RunSession:
             config = load_run_config(record.config_path, **overrides)
             atomic_write(record.config_path, dump_run_config(config).encode())
             return cls(config, record, resume=True)
-        config_file, overrides = _cell_given_as_config(config_file, overrides)
         config = load_run_config(config_file, **overrides)
         # An unknown scene, mode or strategy (or a bad real.yaml) is refused before the
         # record exists, so a typo leaves no half-made folder behind to clean up.
@@ -167,19 +114,21 @@ class RunSession:
 
     def describe(self) -> str:
         c = self.config
-        where = f"scene {c.scene}"
-        if c.robot == "franka":
-            where = (f"real cell {c.franka}" if isinstance(c.franka, str)
-                     else "real cell (inline franka:)")
-        return (f"{where}, mode {'+'.join(c.modes)}, {c.interactions} interactions, "
-                f"strategy {c.strategy}, preset {c.preset}, seed {c.seed}, robot {c.robot}, "
-                f"device {c.device}")
+        return (f"{c.robot.describe(c.scene)}, mode {'+'.join(c.modes)}, {c.interactions} "
+                f"interactions, strategy {c.strategy}, preset {c.preset}, seed {c.seed}, "
+                f"robot {c.robot.kind}, device {c.device}")
+
+    @property
+    def confirms_first_motion(self) -> bool:
+        """Whether `run` shows the planned scan to `confirm` before anything moves."""
+        return self.config.robot.confirm_first_motion
 
     def run(self, on_event: Callable[[InteractionEvent], None] | None = None,
             on_phase: Callable[[str], None] | None = None,
             confirm: Callable[[MotionPlan], bool] | None = None) -> dict[str, Any]:
-        """Run the loop. On the real robot, `confirm` (the CLI's prompt; None: --yes) is
-        shown the planned scan and must return True before the first motion.
+        """Run the loop. Where the robot confirms its first motion (the real arm),
+        `confirm` (the CLI's prompt; None: --yes) is shown the planned scan and must
+        return True before anything moves.
 
         Raises SessionError before anything moves, RunDeclined when `confirm` says no,
         RunStopped when the robot goes away mid-run (the record then says `robot_lost`).
@@ -192,7 +141,7 @@ class RunSession:
         backend = self._backend(loaded, registry)
         sink = None
         try:
-            if c.robot == "franka" and confirm is not None:
+            if c.robot.confirm_first_motion and confirm is not None:
                 plan = plan_scan(c, loaded.scene, backend)
                 if not confirm(plan):
                     raise RunDeclined(f"the first motion was not confirmed; nothing moved "
@@ -237,22 +186,19 @@ class RunSession:
                     overrides: dict[str, Any] | None = None) -> RunSession:
         """A session that only plans: no record is created."""
         overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
-        config_file, overrides = _cell_given_as_config(config_file, overrides)
         return cls(load_run_config(config_file, **overrides), None, resume=False)
 
     def _inputs(self) -> tuple[LoadedScene, Any]:
-        """The scene (the real cell's, on the Franka) and the plugin registry, checked."""
+        """The scene the loop plans in and the plugin registry, checked, with the robot's
+        backend known (its hardware is not touched yet)."""
         if self._checked is not None:
             return self._checked
         c = self.config
-        if c.robot == "franka":
-            source = Path(c.franka) if isinstance(c.franka, str) else Path.cwd()
-            loaded = LoadedScene(real_scene(load_cell(c)), source)
-        else:
-            try:
-                loaded = load_scene(c.scene)
-            except SceneError as exc:
-                raise SessionError(str(exc)) from None
+        try:
+            factory_for(c.robot.kind)
+            loaded = c.robot.planning_scene(c.scene)
+        except (UnknownBackend, ConfigError) as exc:
+            raise SessionError(str(exc)) from None
         from probefield.plugin_host import shared_registry
         from probefield.selection.strategies import known_strategies
 
@@ -268,23 +214,15 @@ class RunSession:
         self._checked = (loaded, registry)
         return self._checked
 
-    def _backend(self, loaded: Any, registry: Any, sensing: bool = True) -> Any:
-        if self.config.robot == "franka":
-            try:
-                from probefield.robot.franka.backend import FrankaBackend
-
-                return FrankaBackend(load_cell(self.config), open_camera=sensing)
-            except ImportError as exc:
-                raise SessionError(str(exc)) from None
-            except RobotUnavailable as exc:
-                raise SessionError(str(exc)) from None
-        from probefield.sim.factory import make_sim_robot
-
-        return make_sim_robot(loaded, seed=self.config.seed, registry=registry)
+    def _backend(self, loaded: LoadedScene, registry: Any, sensing: bool = True) -> Any:
+        inputs = BackendInputs(scene=loaded, seed=self.config.seed, registry=registry,
+                               sensing=sensing)
+        try:
+            return build_backend(self.config.robot, inputs)
+        except (ImportError, RobotUnavailable, UnknownBackend) as exc:
+            raise SessionError(str(exc)) from None
 
 
 def _named(config: RunConfig) -> RunConfig:
     """The config as the record's folder name should read it (the real cell has no scene)."""
-    if config.robot == "franka":
-        return config.model_copy(update={"scene": REAL_SCENE_NAME})
-    return config
+    return config.model_copy(update={"scene": config.robot.record_scene(config.scene)})

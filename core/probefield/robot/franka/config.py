@@ -11,14 +11,17 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from probefield.config.errors import ConfigError
+from probefield.config.loading import load_yaml_model
+from probefield.config.paths import ConfigPath
 
 Vec3 = tuple[float, float, float]
 
 
-class RealConfigError(ValueError):
+class RealConfigError(ConfigError):
     """`real.yaml` could not be read or is invalid; the message names the file and field."""
 
 
@@ -189,8 +192,9 @@ class RealRobotConfig(_Strict):
     wrench_sign: Literal[1, -1] = -1
     #: Guarded-move control loop rate in our process (Hz): setpoint updates and trace samples.
     guarded_rate_hz: float = Field(200.0, ge=20, le=1000)
-    #: A custom URDF (calibrated tool offsets); None uses the packaged one.
-    urdf: Path | None = None
+    #: A custom URDF (calibrated tool offsets), relative to this file; None uses the
+    #: packaged one.
+    urdf: ConfigPath | None = None
     #: Sensor capabilities beyond the wrench (spectrometer, thermometer, ...), by name.
     sensors: dict[str, SensorDriver] = Field(default_factory=dict)
 
@@ -215,30 +219,5 @@ class RealRobotConfig(_Strict):
 
 def load_real_config(path: str | Path) -> RealRobotConfig:
     """Read and validate `real.yaml`; every error names the file and the offending field."""
-    path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except OSError as error:
-        raise RealConfigError(f"{path}: cannot read: {error}") from error
-    except yaml.YAMLError as error:
-        raise RealConfigError(f"{path}: not valid YAML: {error}") from error
-    return parse_real_config(raw, str(path), path.parent)
+    return load_yaml_model(path, RealRobotConfig, error=RealConfigError)
 
-
-def parse_real_config(raw: Any, where: str, base: Path, prefix: str = "") -> RealRobotConfig:
-    """Validate already-loaded fields of `real.yaml` (a file's, or a run config's inline
-    `franka:` section, then `prefix` is `franka.`); a relative `urdf` is taken from `base`."""
-    if not isinstance(raw, dict):
-        raise RealConfigError(f"{where}: {prefix.rstrip('.') or '(top level)'}: expected a "
-                              f"mapping of fields, got {type(raw).__name__}")
-    try:
-        config = RealRobotConfig.model_validate(raw)
-    except ValidationError as error:
-        lines = []
-        for item in error.errors():
-            field = ".".join(str(p) for p in item["loc"]) or "(top level)"
-            lines.append(f"{where}: {prefix}{field}: {item['msg']}")
-        raise RealConfigError("\n".join(lines)) from None
-    if config.urdf is not None and not config.urdf.is_absolute():
-        config = config.model_copy(update={"urdf": (base / config.urdf).resolve()})
-    return config
