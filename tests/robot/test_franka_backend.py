@@ -82,6 +82,9 @@ def _start_server() -> tuple[subprocess.Popen[str], str]:
 def sim_backend() -> Iterator[object]:
     franky = pytest.importorskip("franky")
     pytest.importorskip("franky_sim")
+    import torch
+
+    from probefield.motion.kinematics import ArmKinematics
     from probefield.robot.franka.backend import FrankaBackend
     from probefield.robot.franka.config import RealRobotConfig
 
@@ -92,7 +95,7 @@ def sim_backend() -> Iterator[object]:
             "workspace": {"min": [-0.2, -0.6, -0.05], "max": [0.9, 0.6, 1.2]},
             "limits": {"relative_dynamics_factor": 0.3, "max_speed_scale": 1.0},
         })
-        backend = FrankaBackend(config)
+        backend = FrankaBackend(config, kinematics=ArmKinematics(dtype=torch.float64))
         assert isinstance(backend.robot, franky.Robot)
         yield backend
         backend.close()

@@ -10,7 +10,9 @@ force guards each motion inside the real-time loop, so a stalled Python process 
 harder than the limit. The robot's own collision reflex sits above both.
 
 Tool positions come from forward kinematics of the measured joints with our URDF (the tool
-frames franky does not know), so they agree with what the planner assumed.
+frames franky does not know), so they agree with what the planner assumed. The kinematics
+are handed in (`probefield.backends` builds them from the motion package), so this package
+never imports the planning layer above it.
 """
 
 from __future__ import annotations
@@ -19,13 +21,12 @@ import logging
 import time
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from probefield.camera.rgbd import RGBDFrame
-from probefield.motion.kinematics import ArmKinematics
 from probefield.robot.backend import RobotUnavailable
 from probefield.robot.franka.camera import Camera
 from probefield.robot.franka.config import RealRobotConfig
@@ -63,6 +64,24 @@ def import_franky() -> ModuleType:
     return franky
 
 
+class ArmModel(Protocol):
+    """What the backend needs of the arm's kinematics (`motion.kinematics.ArmKinematics`,
+    float64: a trace records millimetre travel, float32 FK is at its edge)."""
+
+    lower: Any
+    upper: Any
+    tools: Any
+    frame_index: dict[str, int]
+
+    def link_transforms_numpy(self, q: NDArray) -> NDArray:
+        """(frames, batch, 4, 4) transforms of every frame for joint angles `q`."""
+        ...
+
+    def solve_ik(self, target: Any, *, seeds: Any, tool: str) -> tuple[Any, Any]:
+        """Joint solutions reaching `target` with `tool`, and which of them succeeded."""
+        ...
+
+
 class FrankaBackend(GuardedMotion):
     """Implements `RobotBackend` (and the SDK's `RobotContext`) on a Franka through franky."""
 
@@ -70,21 +89,22 @@ class FrankaBackend(GuardedMotion):
         self,
         config: RealRobotConfig,
         *,
+        kinematics: ArmModel,
         camera: Camera | None = None,
-        kinematics: ArmKinematics | None = None,
         robot: Any | None = None,
         open_camera: bool = True,
         sensors: dict[str, Any] | None = None,
     ) -> None:
         """Connect to the robot (and the camera and sensors `real.yaml` configures).
 
-        `robot`, `camera` and `sensors` (capability -> object whose `read()` gives one
-        reading) let a test pass stand-ins; `open_camera=False` skips the camera and the
-        sensors (a dry run or a connection check needs neither).
+        `kinematics` is the arm of `config.urdf` (the cell's calibrated description), the
+        same the loop plans with. `robot`, `camera` and `sensors` (capability -> object
+        whose `read()` gives one reading) let a test pass stand-ins; `open_camera=False`
+        skips the camera and the sensors (a dry run or a connection check needs neither).
         """
         self.config = config
         self._franky = import_franky()
-        self.kinematics = kinematics or ArmKinematics(config.urdf, dtype=_torch_float64())
+        self.kinematics = kinematics
         self._lower = self.kinematics.lower.double().cpu().numpy()
         self._upper = self.kinematics.upper.double().cpu().numpy()
         self._hand_eye = None if config.hand_eye is None else config.hand_eye.as_matrix()
@@ -337,9 +357,3 @@ class FrankaBackend(GuardedMotion):
             except Exception as error:  # closing must not raise over the caller's own error
                 log.warning("stopping the robot on close: %s", error)
 
-
-def _torch_float64() -> Any:
-    """float64 kinematics: the trace records millimetre travel, float32 FK is at its edge."""
-    import torch
-
-    return torch.float64
