@@ -334,7 +334,7 @@ def test_cli_prints_the_json_schema(run_cli):
 def test_cli_validates_a_good_file(run_cli, tmp_path):
     path = write_scene(tmp_path, name="good.yaml")
     result = run_cli("scenes", "validate", str(path))
-    assert result.code == 0 and result.stdout.startswith("ok")
+    assert result.code == 0 and result.stdout.strip() == f"{path}: ok (scene)"
 
 
 def test_cli_validate_names_file_and_field_and_exits_2(run_cli, tmp_path):

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from probefield import __version__
 from probefield.cli import (
     bench_cmd,
+    config_cmd,
     modes_cmd,
     new_mode_cmd,
     plugin_cmds,
@@ -25,7 +26,8 @@ from probefield.cli import (
 from probefield.cli.errors import CliError
 from probefield.plugin_host.preferences import PreferencesError
 
-COMMANDS = (run_cmd, report_cmd, bench_cmd, modes_cmd, plugins_cmd, new_mode_cmd, scenes_cmd)
+COMMANDS = (run_cmd, report_cmd, bench_cmd, modes_cmd, plugins_cmd, new_mode_cmd, scenes_cmd,
+            config_cmd)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -13,9 +13,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from probefield.cli import config_cmd
 from probefield.cli.errors import CliError
 from probefield.cli.tables import format_table
-from probefield.scenes import LoadedScene, Scene, SceneError, builtin_scene_names, load_scene
+from probefield.scenes import LoadedScene, SceneError, builtin_scene_names, load_scene
 from probefield.scenes.schema import (
     Box,
     Capsule,
@@ -187,31 +188,20 @@ def show_scene(args: argparse.Namespace) -> int:
     return 0
 
 
-# --- schema, validate -------------------------------------------------------------------
+# --- schema, validate: `probefield config schema scene` / `config validate --kind scene` --
 
 
 def _add_schema(sub: argparse._SubParsersAction) -> None:
-    cmd = sub.add_parser("schema", help="print the JSON Schema of a scene file")
-    cmd.set_defaults(handler=print_schema)
-
-
-def print_schema(args: argparse.Namespace) -> int:
-    print(json.dumps(Scene.model_json_schema(), indent=2))
-    return 0
+    cmd = sub.add_parser("schema", help="print the JSON Schema of a scene file "
+                         "(= config schema scene)")
+    cmd.set_defaults(handler=config_cmd.print_schema, kind="scene")
 
 
 def _add_validate(sub: argparse._SubParsersAction) -> None:
-    cmd = sub.add_parser("validate", help="check a scene file; exit 2 naming each problem")
+    cmd = sub.add_parser("validate", help="check a scene file; exit 2 naming each problem "
+                         "(= config validate --kind scene)")
     cmd.add_argument("file", metavar="FILE", help="scene .yaml file (or built-in name)")
-    cmd.set_defaults(handler=validate_scene)
-
-
-def validate_scene(args: argparse.Namespace) -> int:
-    loaded = _load(args.file)
-    scene = loaded.scene
-    print(f"ok: {loaded.source}: scene {scene.name!r}, {len(scene.objects)} objects, "
-          f"properties: {', '.join(scene.properties) or 'none'}")
-    return 0
+    cmd.set_defaults(handler=config_cmd.validate_file, kind="scene")
 
 
 #: One entry per `scenes` subcommand; `scenes render` (the simulator's) joins here.

@@ -48,17 +48,19 @@ def model_of(kind: ConfigKind) -> type[BaseModel]:
 
 
 def check_file(path: str | Path, kind: ConfigKind | None = None) -> tuple[ConfigKind, BaseModel]:
-    """Load `path` as `kind` (detected when None) with that kind's loader.
+    """Load `path` as `kind` (detected when None) with that kind's loader; a scene may
+    also be a built-in scene's name.
 
     Raises ConfigError listing every problem, naming the file and field.
     """
-    path = Path(path)
-    if kind is None:
-        kind = detect_kind(read_yaml(path, allow_empty=True))
-    if kind == "scene":
+    if kind == "scene":  # a scene may also be named: a built-in's name
         from probefield.scenes.loading import load_scene
 
         return kind, load_scene(path).scene
+    path = Path(path)
+    if kind is None:
+        kind = detect_kind(read_yaml(path, allow_empty=True))
+        return check_file(path, kind)
     if kind == "cell":
         from probefield.robot.franka.config import load_real_config
 
