@@ -10,10 +10,13 @@ import os
 from pathlib import Path
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field
+
+from probefield.config.errors import ConfigError
+from probefield.config.loading import load_yaml_model
 
 
-class PreferencesError(ValueError):
+class PreferencesError(ConfigError):
     """The preferences file exists but cannot be used; the message names file and field."""
 
 
@@ -48,17 +51,11 @@ def load_preferences(path: Path | None = None) -> PluginPreferences:
     if not path.exists():
         return PluginPreferences()
     try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as exc:
-        raise PreferencesError(f"{path}: not valid YAML: {exc}; fix or delete the file") from exc
-    try:
-        return PluginPreferences.model_validate(data)
-    except ValidationError as exc:
-        problems = "; ".join(
-            f"{'.'.join(str(p) for p in e['loc']) or '(top level)'}: {e['msg']}"
-            for e in exc.errors()
-        )
-        raise PreferencesError(f"{path}: {problems}; fix or delete the file") from exc
+        return load_yaml_model(path, PluginPreferences, allow_empty=True,
+                               error=PreferencesError)
+    except PreferencesError as exc:
+        raise PreferencesError(f"{exc}\n{path}: fix or delete the file (it only holds "
+                               "'probefield plugins' choices)") from None
 
 
 def save_preferences(preferences: PluginPreferences, path: Path | None = None) -> Path:
