@@ -56,16 +56,21 @@ def _sim(robot: Any, inputs: BackendInputs) -> RobotBackend:
     return make_sim_robot(inputs.scene, seed=inputs.seed, registry=inputs.registry)
 
 
-def _franka(robot: Any, inputs: BackendInputs) -> RobotBackend:
-    """The real arm, with float64 kinematics of the cell's URDF (the one the loop plans in;
-    a trace records millimetre travel, float32 FK is at its edge)."""
+def franka_backend(cell: Any, *, open_camera: bool = True) -> RobotBackend:
+    """The real arm of a `RealRobotConfig`, connected, with float64 kinematics of the
+    cell's URDF (the one the loop plans with; a trace records millimetre travel, float32
+    FK is at its edge). Also the first-run checklist's way to connect by hand."""
     import torch
 
     from probefield.motion.kinematics import ArmKinematics
     from probefield.robot.franka.backend import FrankaBackend
 
-    kinematics = ArmKinematics(robot.cell.urdf, dtype=torch.float64)
-    return FrankaBackend(robot.cell, kinematics=kinematics, open_camera=inputs.sensing)
+    kinematics = ArmKinematics(cell.urdf, dtype=torch.float64)
+    return FrankaBackend(cell, kinematics=kinematics, open_camera=open_camera)
+
+
+def _franka(robot: Any, inputs: BackendInputs) -> RobotBackend:
+    return franka_backend(robot.cell, open_camera=inputs.sensing)
 
 
 _FACTORIES: dict[str, BackendFactory] = {"sim": _sim, "franka": _franka}
