@@ -28,7 +28,8 @@ from pydantic import (
 )
 from pydantic.json_schema import SkipJsonSchema
 
-from probefield.config.loading import load_referenced
+from probefield.config.errors import ConfigError
+from probefield.config.loading import load_referenced, validate_model
 from probefield.config.paths import base_dir_of, resolve_path
 from probefield.robot.franka.config import RealConfigError, RealRobotConfig
 from probefield.scenes.loading import LoadedScene, load_scene
@@ -194,3 +195,19 @@ def normalise_robot(data: dict[str, Any]) -> dict[str, Any]:
     if robot is not None:
         data["robot"] = robot
     return data
+
+
+def cell_file_as_robot(path: Path, data: dict[str, Any], kind: str | None,
+                       error: type[ConfigError]) -> dict[str, Any]:
+    """A robot cell's real.yaml given where a run config was expected: the `robot:` of a run
+    with default settings on that cell, when the robot asked for is the franka.
+
+    `data` is the file as already read, so the file is read once; its problems are named
+    by its own fields. Any other robot gets `error` saying how to pass the file instead.
+    """
+    if kind != "franka":
+        raise error(f"{path}: a robot cell (it has `workspace`), not a run config: run it "
+                    "with --robot franka, or give it as --robot-config")
+    cell = validate_model(RealRobotConfig, data, source=path, base_dir=path.resolve().parent,
+                          error=RealConfigError)
+    return {"kind": "franka", "cell": cell, "cell_file": path.resolve()}

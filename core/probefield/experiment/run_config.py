@@ -16,8 +16,12 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from probefield.config.errors import ConfigError
 from probefield.config.kinds import detect_kind
 from probefield.config.loading import read_yaml, validate_model
-from probefield.experiment.robot_config import RobotConfig, SimRobotConfig, normalise_robot
-from probefield.robot.franka.config import RealConfigError, RealRobotConfig
+from probefield.experiment.robot_config import (
+    RobotConfig,
+    SimRobotConfig,
+    cell_file_as_robot,
+    normalise_robot,
+)
 
 
 class RunConfigError(ConfigError):
@@ -203,7 +207,8 @@ def load_run_config(path: str | Path | None = None, **overrides: Any) -> RunConf
             raise RunConfigError(f"{path}: a scene file (it has `objects`), not a run config: "
                                  "pass it as --scene (or `scene:` in a run config)")
         if kind == "cell":
-            data = _cell_as_run(path, data, overrides)
+            data = {"robot": cell_file_as_robot(path, data, overrides.get("robot.kind"),
+                                                error=RunConfigError)}
     for key, value in sorted(overrides.items(), key=lambda item: item[0] != "robot.kind"):
         if key == "robot.kind":
             data = _with_robot_kind(data, value)
@@ -239,17 +244,6 @@ def _with_robot_kind(data: dict[str, Any], kind: str) -> dict[str, Any]:
     if current == kind:
         return data
     return {**data, "robot": {"kind": kind}}
-
-
-def _cell_as_run(path: Path, data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
-    """A real.yaml given as the run config: the run's franka cell, read from `data` (the
-    file is read once), its problems named by its own fields."""
-    if overrides.get("robot.kind") != "franka":
-        raise RunConfigError(f"{path}: a robot cell (it has `workspace`), not a run config: "
-                             "run it with --robot franka, or give it as --robot-config")
-    cell = validate_model(RealRobotConfig, data, source=path, base_dir=path.resolve().parent,
-                          error=RealConfigError)
-    return {"robot": {"kind": "franka", "cell": cell, "cell_file": path.resolve()}}
 
 
 def dump_run_config(config: RunConfig) -> str:
