@@ -43,8 +43,6 @@ from probefield.scenes.loading import LoadedScene
 from probefield_sdk.mode_parts import ModeSettingsError
 from probefield_sdk.registry import UnknownMode
 
-log = logging.getLogger(__name__)
-
 #: Fields a `--resume` may change; everything else must stay as recorded.
 RESUMABLE = {"interactions", "device", "rerun", "threads"}
 
