@@ -13,7 +13,8 @@ import json
 import sys
 from typing import cast
 
-from probefield.config import KINDS, ConfigError, ConfigKind, check_file, model_of
+from probefield.cli.config_kinds import check_file, model_of
+from probefield.config import KINDS, ConfigError, ConfigKind
 
 #: Exit code of a file that is not valid (the CLI's code for bad input).
 INVALID = 2

@@ -1,7 +1,7 @@
 """Config files: one YAML loader, one error shape, relative paths resolved in one place."""
 
 from probefield.config.errors import ConfigError
-from probefield.config.kinds import KINDS, ConfigKind, check_file, detect_kind, model_of
+from probefield.config.kinds import KINDS, ConfigKind, detect_kind
 from probefield.config.loading import (
     ReferencedFileError,
     format_errors,
@@ -18,12 +18,10 @@ __all__ = [
     "ConfigKind",
     "ConfigPath",
     "ReferencedFileError",
-    "check_file",
     "detect_kind",
     "format_errors",
     "load_referenced",
     "load_yaml_model",
-    "model_of",
     "read_yaml",
     "resolve_path",
     "validate_model",
