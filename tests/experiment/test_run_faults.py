@@ -183,3 +183,53 @@ def test_a_part_that_raises_is_recorded_with_its_traceback_and_repeated_raising_
         assert entry.reason == "primitive_error" and "AttributeError" in entry.message
         assert "no_such_method" in entry.traceback
     assert metrics["failures"] == {"primitive_error": 2}
+
+
+def test_a_mode_whose_property_the_scene_lacks_is_refused_before_a_record(run_cli, tmp_path):
+    result = run_cli("run", "--quiet", "--scene", "tiny-test", "--mode", "temperature",
+                     "--out", str(tmp_path / "run"))
+    assert result.code == 2 and "Traceback" not in result.stderr
+    assert "no ground truth of property 'temperature_c'" in result.stderr
+    assert "rigidity" in result.stderr  # what the scene does have
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize(("settings", "expected"), [
+    ("{poke: {no_such_setting: 1}}", "no_such_setting"),
+    ("{pokee: {}}", "'pokee', which this run does not run"),
+])
+def test_mode_settings_that_do_not_fit_are_refused_before_a_record(run_cli, tmp_path,
+                                                                   settings, expected):
+    config = tmp_path / "run.yaml"
+    config.write_text(f"scene: tiny-test\nmodes: [poke]\nmode_settings: {settings}\n")
+    result = run_cli("run", "--quiet", "--config", str(config), "--out", str(tmp_path / "run"))
+    assert result.code == 2 and expected in result.stderr, result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_mode_whose_part_reference_is_wrong_is_refused_before_a_record(tmp_path,
+                                                                        monkeypatch):
+    """`probefield modes` only reads manifests, so it calls such a mode ok; the run builds
+    every part before it records anything."""
+    from probefield.experiment import session as session_module
+    from probefield.plugin_host import discovery
+    from probefield_sdk import hookimpl
+
+    registry = discovery.load_plugins()
+    typo = registry.get("poke").manifest.model_copy(update={
+        "id": "poke-typo", "converter": "probefield_poke.converter:NoSuchConverter"})
+
+    class Plugin:
+        @hookimpl
+        def register_modes(self, register):
+            register(typo)
+
+    registry.add_plugin("typo-plugin", Plugin())
+    monkeypatch.setattr(discovery, "_shared", registry)
+    with pytest.raises(session_module.SessionError, match=r"poke-typo.*typo-plugin.*"
+                       r"NoSuchConverter"):
+        session_module.RunSession.prepare(overrides={"scene": "tiny-test",
+                                                     "modes": ["poke-typo"]},
+                                          out=tmp_path / "run")
+    assert not (tmp_path / "run").exists()

@@ -40,7 +40,8 @@ from probefield.experiment.scan_plan import MotionPlan, plan_scan
 from probefield.record.run_record import RunRecord, atomic_write
 from probefield.robot.backend import RobotUnavailable
 from probefield.scenes.loading import LoadedScene
-from probefield_sdk.mode_parts import ModeSettingsError
+from probefield.scenes.schema import Scene
+from probefield_sdk.mode_parts import ModeSettingsError, build_mode
 from probefield_sdk.registry import UnknownMode
 
 #: Fields a `--resume` may change; everything else must stay as recorded.
@@ -202,10 +203,12 @@ class RunSession:
 
         registry = shared_registry()
         for mode_id in c.modes:
-            try:
-                registry.get(mode_id)
-            except UnknownMode as exc:
-                raise SessionError(str(exc)) from None
+            _check_mode(registry, mode_id, c.mode_settings.get(mode_id), loaded.scene)
+        unused = sorted(set(c.mode_settings) - set(c.modes))
+        if unused:
+            raise SessionError(f"mode_settings names {', '.join(map(repr, unused))}, which "
+                               f"this run does not run (modes: {', '.join(c.modes)}); fix "
+                               "the mode id or add it to modes")
         if c.strategy not in known_strategies(registry):
             raise SessionError(f"unknown strategy {c.strategy!r}; known: "
                                f"{', '.join(known_strategies(registry))}")
@@ -219,6 +222,33 @@ class RunSession:
             return build_backend(self.config.robot, inputs)
         except (ImportError, RobotUnavailable, UnknownBackend) as exc:
             raise SessionError(str(exc)) from None
+
+
+def _check_mode(registry: Any, mode_id: str, settings: dict[str, Any] | None,
+                scene: Scene) -> None:
+    """Refuse, before anything is recorded, a mode that is unknown, whose settings or parts
+    do not build, or whose property a simulated scene has no truth of (it would run
+    unscored without a word)."""
+    try:
+        entry = registry.get(mode_id)
+    except UnknownMode as exc:
+        raise SessionError(str(exc)) from None
+    try:
+        build_mode(registry, mode_id, settings)
+    except ModeSettingsError as exc:
+        raise SessionError(str(exc)) from None
+    except Exception as exc:  # a part reference or a part's constructor: the plugin's bug
+        raise SessionError(f"mode {mode_id!r} (plugin {entry.plugin!r}): its parts do not "
+                           f"build: {type(exc).__name__}: {exc}; fix the mode's manifest "
+                           f"or part, then check it with 'probefield doctor "
+                           f"{entry.plugin}'") from None
+    prop = entry.manifest.property
+    if scene.objects and prop not in scene.properties:
+        known = ", ".join(scene.properties) or "none"
+        raise SessionError(f"scene {scene.name!r} has no ground truth of property {prop!r}, "
+                           f"which mode {mode_id!r} maps (it has: {known}); add "
+                           f"`properties: {{{prop}: ...}}` to the scene (docs/scenes.md) or "
+                           "choose a mode of a property it has")
 
 
 def _named(config: RunConfig) -> RunConfig:
