@@ -345,6 +345,22 @@ def test_cli_validate_names_file_and_field_and_exits_2(run_cli, tmp_path):
     assert "Traceback" not in result.stderr
 
 
+def test_cli_validate_reports_every_problem_between_fields_one_line_each(run_cli, tmp_path):
+    def three_problems(data):
+        data["objects"][0]["material"] = "glass"  # not a class of `material`
+        data["objects"][2]["material"] = "stone"  # nor this
+        data["objects"][1]["name"] = "a"  # a repeated name
+
+    path = write_scene(tmp_path, three_problems)
+    result = run_cli("scenes", "validate", str(path))
+    assert result.code == 2 and "Traceback" not in result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.startswith(str(path))]
+    assert len(lines) == 3, result.stderr
+    assert any("objects.0.material: 'glass'" in line for line in lines)
+    assert any("objects.2.material: 'stone'" in line for line in lines)
+    assert any("unique" in line for line in lines)
+
+
 def test_cli_unknown_scene_exits_2_listing_builtins(run_cli):
     result = run_cli("scenes", "show", "no-such-scene")
     assert result.code == 2

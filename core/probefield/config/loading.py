@@ -100,9 +100,10 @@ def format_errors(source: str | Path, data: object, exc: ValidationError) -> str
     for err in exc.errors():
         loc = yaml_path(data, tuple(p for p in err["loc"] if not str(p).startswith("function-")))
         message = err["msg"].removeprefix("Value error, ")
-        line = f"{source}: {loc}: {message}" if loc else f"{source}: {message}"
-        if line not in lines:
-            lines.append(line)
+        for part in message.splitlines():  # a model's check may find several problems
+            line = f"{source}: {loc}: {part}" if loc else f"{source}: {part}"
+            if line not in lines:
+                lines.append(line)
     return "\n".join(lines)
 
 

@@ -278,12 +278,15 @@ class Scene(_Model):
 
     @model_validator(mode="after")
     def _consistent(self) -> Scene:
+        """Every problem between fields at once, one line each (`scenes validate` prints
+        them all, so a scene is fixed in one pass)."""
         names = [o.name for o in self.objects]
         dupes = sorted({n for n in names if names.count(n) > 1})
-        if dupes:
-            raise ValueError(f"object names must be unique, repeated: {dupes}")
+        problems = [f"object names must be unique, repeated: {dupes}"] if dupes else []
         for prop_name, prop in self.properties.items():
-            _check_property(self, prop_name, prop)
+            problems += _property_problems(self, prop_name, prop)
+        if problems:
+            raise ValueError("\n".join(problems))
         return self
 
 
@@ -298,26 +301,25 @@ class PlanningScene(Scene):
     objects: list[SceneObject] = Field(default_factory=list)
 
 
-def _check_property(
+def _property_problems(
     scene: Scene, name: str, prop: CategoricalProperty | ContinuousProperty
-) -> None:
+) -> list[str]:
+    """What is wrong with one property of the scene, one line per problem."""
+    problems: list[str] = []
     if prop.source == "extra" and not prop.extra_name:
-        raise ValueError(f"properties.{name}: source 'extra' needs extra_name")
+        problems.append(f"properties.{name}: source 'extra' needs extra_name")
     if not isinstance(prop, CategoricalProperty):
-        return
+        return problems
     if scene.table.material not in prop.classes:
-        raise ValueError(
-            f"properties.{name}: the table class {scene.table.material!r} is not in "
-            f"classes {prop.classes}"
-        )
+        problems.append(f"properties.{name}: the table class {scene.table.material!r} is not "
+                        f"in classes {prop.classes}")
     if prop.source == "stiffness":
         if len(prop.thresholds_n_per_m) != len(prop.classes) - 2:
-            raise ValueError(
+            problems.append(
                 f"properties.{name}: {len(prop.classes) - 1} object classes need "
-                f"{len(prop.classes) - 2} thresholds, got {len(prop.thresholds_n_per_m)}"
-            )
+                f"{len(prop.classes) - 2} thresholds, got {len(prop.thresholds_n_per_m)}")
         if sorted(prop.thresholds_n_per_m) != prop.thresholds_n_per_m:
-            raise ValueError(f"properties.{name}: thresholds_n_per_m must be ascending")
+            problems.append(f"properties.{name}: thresholds_n_per_m must be ascending")
     for index, obj in enumerate(scene.objects):
         value: object = None
         if prop.source == "material":
@@ -326,11 +328,9 @@ def _check_property(
             value = obj.properties.get(prop.extra_name or "")
         if value is not None and value not in prop.classes:
             field = "material" if prop.source == "material" else f"properties.{prop.extra_name}"
-            raise ValueError(
-                f"objects.{index}.{field}: {value!r} (object {obj.name!r}) is not a class of "
-                f"property {name!r}: {prop.classes}"
-            )
+            problems.append(f"objects.{index}.{field}: {value!r} (object {obj.name!r}) is not "
+                            f"a class of property {name!r}: {prop.classes}")
         if value is None and prop.source in ("material", "extra"):
-            raise ValueError(
-                f"objects.{index} ({obj.name!r}) has no value for property {name!r}"
-            )
+            problems.append(f"objects.{index} ({obj.name!r}) has no value for property "
+                            f"{name!r}")
+    return problems
