@@ -115,7 +115,7 @@ class Experimenter:
                                      self.state.phase_s)
         renderer = MapRenderer(config, scene, self.trainer, table_classes)
         self.survey = Survey(config, scene, self.robot, self.trainer, self.budget, world,
-                             self.modes, disturbance, phase)
+                             self.modes, disturbance, phase, simulator)
         self.chooser = TargetChooser(config, renderer, self.robot, kinematics,
                                      TransferCheck(kinematics, world),
                                      np.random.default_rng(config.seed))

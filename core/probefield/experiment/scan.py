@@ -19,6 +19,7 @@ from probefield.motion.collision_world import CollisionWorld, TableBox
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.scan_views import scan_views
+from probefield.robot.backend import OwnRobotModel, SimulatorFacilities
 from probefield.scenes.schema import Scene
 from probefield_sdk import MotionFailed
 
@@ -42,22 +43,24 @@ def self_filtered(robot: PlannedRobot, frame: RGBDFrame) -> RGBDFrame:
     return frame
 
 
-def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer) -> ScanView:
-    """Move to `q`, capture, add the frame as a keyframe; sim ground truth when there is one."""
+def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer,
+                 simulator: SimulatorFacilities | None = None) -> ScanView:
+    """Move to `q`, capture, add the frame as a keyframe; with a `simulator`, the truth of
+    the capture too."""
     robot.move_joints(q)
     frame = self_filtered(robot, robot.backend.capture())
     k = frame.intrinsics
     kf = trainer.add_frame(frame.rgb, frame.depth, frame.pose, (k.fx, k.fy, k.cx, k.cy),
                            force_keyframe=True)
     assert kf is not None
-    truth = robot.backend.ground_truth(frame) if hasattr(robot.backend, "ground_truth") else None
+    truth = simulator.ground_truth(frame) if simulator is not None else None
     return ScanView(np.asarray(q, float).copy(), frame, kf.index, truth)
 
 
 def planning_models(backend: Any, scene: Scene) -> tuple[ArmKinematics, CollisionWorld]:
     """The kinematics (the backend's own `urdf` when it has one, a real cell's) and the
     collision world (the scene's table) a run plans with; the dry run uses the same."""
-    kinematics = ArmKinematics(getattr(backend, "urdf", None))
+    kinematics = ArmKinematics(backend.urdf if isinstance(backend, OwnRobotModel) else None)
     return kinematics, CollisionWorld(kinematics, TableBox.of(scene.table))
 
 
@@ -71,13 +74,14 @@ def scan_goals(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene, n
 
 
 def scan(robot: PlannedRobot, trainer: FieldTrainer, scene: Scene, n_views: int,
-         radius_m: float, height_m: float, seed: int) -> list[ScanView]:
+         radius_m: float, height_m: float, seed: int,
+         simulator: SimulatorFacilities | None = None) -> list[ScanView]:
     joint_views = scan_goals(robot.kinematics, robot.world, scene, n_views, radius_m,
                              height_m, seed)
     views = []
     for q in joint_views:
         try:
-            views.append(capture_view(robot, q, trainer))
+            views.append(capture_view(robot, q, trainer, simulator))
         except MotionFailed as exc:  # a view that cannot be reached is skipped, not fatal
             log.warning("scan view skipped: %s", exc)
     if not views:

@@ -61,6 +61,7 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
     from probefield.experiment.scan import planning_models, scan_goals
     from probefield.motion.planner import PlannerSettings, PlanningFailed, plan_joint_path
     from probefield.motion.scan_views import CAMERA
+    from probefield.robot.backend import TransferChecker
 
     kinematics, world = planning_models(backend, scene)  # as the Experimenter plans
     s = config.scan
@@ -68,7 +69,7 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
     settings = PlannerSettings()
     here = np.asarray(backend.joint_positions(), dtype=float)
     start = here.copy()
-    check = getattr(backend, "check_transfer", None)
+    check = backend.check_transfer if isinstance(backend, TransferChecker) else None
     transfers = []
     for index, goal in enumerate(goals):
         camera = kinematics.link_transforms_numpy(goal)[kinematics.frame_index[CAMERA], 0]

@@ -101,7 +101,8 @@ class SceneUpdate:
     def _recapture(self, state: RunState, mode: ActiveMode, latest: Interaction) -> None:
         """After a scene-changing interaction: the view's new capture is the only keyframe
         (single-frame optimisation), with the earlier labels put back where they show."""
-        fresh = capture_view(self.robot, state.views[0].q, self.trainer)
+        fresh = capture_view(self.robot, state.views[0].q, self.trainer,
+                             self.survey.simulator)
         self.trainer.single_frame()
         state.views = [fresh]
         for m in self.modes:

@@ -26,6 +26,7 @@ from probefield.maps.mesh_box import mesh_box
 from probefield.maps.table_model import TableModel
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
+from probefield.robot.backend import SimulatorFacilities
 from probefield.scenes.schema import Scene
 
 log = logging.getLogger(__name__)
@@ -37,8 +38,10 @@ class Survey:
     def __init__(self, config: RunConfig, scene: Scene, robot: PlannedRobot,
                  trainer: FieldTrainer, budget: TrainingBudget, world: CollisionWorld,
                  modes: Sequence[ActiveMode], disturbance: DisturbanceDetector,
-                 on_phase: Callable[[str], None]) -> None:
+                 on_phase: Callable[[str], None],
+                 simulator: SimulatorFacilities | None = None) -> None:
         self.config, self.scene, self.robot, self.trainer = config, scene, robot, trainer
+        self.simulator = simulator
         self.budget, self.world, self.modes = budget, world, list(modes)
         self.disturbance, self.on_phase = disturbance, on_phase
 
@@ -48,7 +51,7 @@ class Survey:
         self.on_phase("scanning")
         with state.timed("scan"):
             state.views = scan(self.robot, self.trainer, self.scene, c.scan.views,
-                               c.scan.radius_m, c.scan.height_m, c.seed)
+                               c.scan.radius_m, c.scan.height_m, c.seed, self.simulator)
             state.table = TableModel.fit([v.frame for v in state.views],
                                          self.scene.table.height)
             for mode in self.modes:

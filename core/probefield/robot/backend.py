@@ -7,6 +7,7 @@ joint state. Planning and collision checking live in the core above it.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 from numpy.typing import NDArray
@@ -99,3 +100,23 @@ class SimulatorFacilities(Protocol):
 def simulator_of(backend: RobotBackend) -> SimulatorFacilities | None:
     """The backend as a simulator, or None for a robot that is not one."""
     return backend if isinstance(backend, SimulatorFacilities) else None
+
+
+@runtime_checkable
+class OwnRobotModel(Protocol):
+    """A backend whose arm is described by its own URDF (a real cell's calibrated model),
+    which the planner then uses instead of the packaged one. Optional."""
+
+    @property
+    def urdf(self) -> Path | None: ...
+
+
+@runtime_checkable
+class TransferChecker(Protocol):
+    """A backend with its own check of a joint motion before it moves (the Franka's joint
+    limits and reflexes), which planning runs too, so a dry run refuses what the arm would.
+    Optional."""
+
+    def check_transfer(self, goal: NDArray, start: NDArray | None = None) -> None:
+        """Raise `MotionFailed` if the arm would refuse the motion to `goal`."""
+        ...
