@@ -12,6 +12,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from probefield_sdk.naming import MODE_ID_MAX_LENGTH, MODE_ID_PATTERN
+
 #: The SDK api version this package implements, "MAJOR.MINOR". A host accepts manifests of
 #: the same major version whose minor version is not newer than the one it was built with.
 API_VERSION = "1.2"
@@ -107,9 +109,10 @@ class ModeManifest(_Strict):
         pattern=r"^\d+\.\d+$", description="SDK api version the mode targets, 'MAJOR.MINOR'."
     )
     id: str = Field(
-        pattern=r"^[a-z][a-z0-9_\-]*$",
-        max_length=40,
-        description="Unique mode id used on the command line and in configs.",
+        pattern=MODE_ID_PATTERN,
+        max_length=MODE_ID_MAX_LENGTH,
+        description="Unique mode id used on the command line and in configs; new ids are "
+        "lower-case words joined by hyphens (`probefield_sdk.naming.mode_names`).",
     )
     title: str = Field(min_length=1, description="Human title, e.g. 'Poke (rigidity)'.")
     description: str = Field(default="", description="One paragraph for `probefield modes show`.")

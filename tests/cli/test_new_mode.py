@@ -41,10 +41,16 @@ def test_scaffolded_mode_installs_lists_and_passes_its_tests(tmp_path, run_cli):
     assert "6 passed" in tests.stdout
 
 
-@pytest.mark.parametrize("bad", ["Hardness", "1st", "has-dash", "x" * 40])
-def test_bad_mode_names_are_refused(tmp_path, run_cli, bad):
+@pytest.mark.parametrize(
+    ("bad", "hint"),
+    [("Hardness", "try 'hardness'"), ("1st", ""), ("hardness_tap", "try 'hardness-tap'"),
+     ("tap--twice", "try 'tap-twice'"), ("trailing-", "try 'trailing'"), ("x" * 41, "")],
+)
+def test_bad_mode_names_are_refused_with_the_rule_and_a_suggestion(tmp_path, run_cli, bad, hint):
     result = run_cli("new-mode", bad, "--dir", str(tmp_path))
     assert result.code == 2 and "mode name" in result.stderr
+    assert "joined by single hyphens" in result.stderr and hint in result.stderr
+    assert not any(tmp_path.iterdir())
 
 
 def test_existing_directory_is_not_overwritten(tmp_path, run_cli):

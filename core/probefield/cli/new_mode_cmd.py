@@ -13,7 +13,9 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     parser = commands.add_parser(
         "new-mode", help="create a new interaction-mode package from a working template"
     )
-    parser.add_argument("name", help="mode id, e.g. 'hardness' (a-z, 0-9, '_')")
+    parser.add_argument(
+        "name", help="mode id: lower-case words joined by '-', e.g. 'hardness-tap' (package "
+        "probefield_hardness_tap, distribution probefield-hardness-tap)")
     parser.add_argument("--dir", type=Path, default=Path.cwd(), help="parent directory")
     parser.set_defaults(handler=new_mode)
 
@@ -25,6 +27,8 @@ def new_mode(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from exc
     print(f"created {target}")
     print("next:")
-    print(f"  pip install -e {target}       # then 'probefield modes' lists '{args.name}'")
-    print(f"  pytest {target}               # runs the SDK conformance kit on it")
+    print(f"  pip install -e '{target}[test]'   # the mode and pytest; 'probefield modes' lists "
+          f"'{args.name}'")
+    print(f"  pytest {target / 'tests'}   # the SDK conformance kit and the converter's tests")
+    print(f"  probefield doctor {args.name}   # imports and builds every part")
     return 0

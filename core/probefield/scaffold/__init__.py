@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import re
 from importlib import resources
 from pathlib import Path
 
-NAME_PATTERN = re.compile(r"^[a-z][a-z0-9_]{0,30}$")
+from probefield_sdk.naming import mode_names
 
 # template path -> output path, relative to the package directory
 _FILES = {
@@ -23,21 +22,25 @@ class ScaffoldError(ValueError):
 
 
 def scaffold_mode(name: str, parent: Path) -> Path:
-    """Write package `probefield-NAME` under `parent`; returns its directory."""
-    if not NAME_PATTERN.match(name):
-        raise ScaffoldError(
-            f"mode name {name!r} must start with a lower-case letter and use only a-z, 0-9 "
-            "and '_' (at most 31 characters), e.g. 'hardness'"
-        )
-    package = f"probefield_{name}"
-    target = Path(parent) / f"probefield-{name}"
+    """Write the distribution of mode `name` under `parent`; returns its directory.
+
+    Every name in it (folder and distribution `probefield-NAME`, package, property, entry
+    point) comes from `probefield_sdk.naming.mode_names`, the rule docs/sdk.md states.
+    """
+    try:
+        names = mode_names(name)
+    except ValueError as exc:
+        raise ScaffoldError(str(exc)) from None
+    package = names.package
+    target = Path(parent) / names.distribution
     if target.exists():
         raise ScaffoldError(f"{target} already exists; choose another --dir or remove it")
     values = {
-        "name": name,
+        "name": names.mode_id,
+        "distribution": names.distribution,
         "package": package,
-        "property": name,
-        "title": name.replace("_", " ").capitalize(),
+        "property": names.property,
+        "title": names.title,
     }
     templates = resources.files("probefield.scaffold") / "templates"
     for source, destination in _FILES.items():
