@@ -52,9 +52,14 @@ class Trace:
     `channels` holds arrays by name, `units` their units; `meta` holds scalars and strings
     (stop reason, tool, timings). Converters read only the trace, so a recorded trace can
     be re-labelled later with another converter.
+
+    `mode` is the id of the mode the trace was taken under. The host sets it after the
+    primitive returns (whatever the primitive wrote is replaced), because a primitive only
+    receives its settings and the same primitive may serve several modes (`poke` and
+    `poke-graded`, or a shared part). A primitive may leave it empty.
     """
 
-    mode: str
+    mode: str = ""
     channels: dict[str, FloatArray] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)

@@ -34,10 +34,13 @@ STANDOFF = 0.05
 
 class TestPokeConformance(ModeConformance):
     plugin = "probefield_poke"
+    expected = {"rigid_block": "rigid", "soft_spring": "soft"}
 
 
 class TestGradedPokeConformance(ModeConformance):
     plugin = "probefield_poke.graded"
+    # the fake soft spring (300 N/m) sits on the graded threshold: only rigid is certain
+    expected = {"rigid_block": "rigid"}
 
 
 def press_trace(

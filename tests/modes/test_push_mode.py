@@ -39,6 +39,7 @@ STEP = 1e-5  # m per sample: 5 mm/s at 500 Hz
 
 class TestPushConformance(ModeConformance):
     plugin = "probefield_push"
+    expected = {"sliding_box": (2.7, 3.3)}  # the fake box's stiction is 3 N
 
 
 def push_trace(

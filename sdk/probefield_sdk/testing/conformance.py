@@ -10,15 +10,16 @@ each check as its own pytest test for a class-based suite:
 from __future__ import annotations
 
 import types
-from collections.abc import Iterable
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from probefield_sdk import hookspecs
+from probefield_sdk.errors import InteractionFailed
 from probefield_sdk.geometry import InteractionTarget, SurfaceMaps
-from probefield_sdk.manifest import ModeManifest
+from probefield_sdk.manifest import CategoricalLabels, ContinuousLabels, ModeManifest
 from probefield_sdk.mode_parts import ModeParts, build_mode
 from probefield_sdk.parts import (
     FeasibilityRule,
@@ -38,6 +39,26 @@ _DEFAULT_READINGS: dict[str, Any] = {
     "thermometer": lambda _p: np.array([24.0]),
 }
 
+#: What a test may expect of the converter on a fake surface: a class name (categorical
+#: modes) or an inclusive (low, high) range of values (continuous modes).
+Expectation = str | tuple[float, float]
+
+
+@dataclass
+class SurfaceOutcome:
+    """What the mode made of one fake surface: a label, or the failure it reported."""
+
+    surface: str
+    trace: Trace | None = None
+    label: Label | None = None
+    failure: InteractionFailed | None = None
+
+    def describe(self, space: CategoricalLabels | ContinuousLabels) -> str:
+        if self.label is None:
+            reason = self.failure.reason if self.failure is not None else "no label"
+            return f"{self.surface}: failed ({reason}: {self.failure})"
+        return f"{self.surface}: {label_text(space, self.label)}"
+
 
 @dataclass
 class ConformanceReport:
@@ -46,8 +67,16 @@ class ConformanceReport:
     mode: str
     feasible_fraction: float = 0.0
     target: InteractionTarget | None = None
+    #: The trace of the first fake surface that gave a label.
     trace: Trace | None = None
     labels: list[Label] = field(default_factory=list)
+    surfaces: dict[str, SurfaceOutcome] = field(default_factory=dict)
+
+
+def label_text(space: CategoricalLabels | ContinuousLabels, label: Label) -> str:
+    if isinstance(space, CategoricalLabels):
+        return f"{space.classes[int(label.value)]!r} ({label.confidence:.2f})"
+    return f"{float(label.value):.4g} {space.unit} ({label.confidence:.2f})"
 
 
 def manifest_plugin(manifest: ModeManifest | dict[str, Any]) -> object:
@@ -101,14 +130,110 @@ def pick_target(parts: ModeParts, maps: SurfaceMaps, mask: np.ndarray) -> Intera
     return InteractionTarget(maps.points[r, c], maps.normals[r, c], pixel=(c, r))
 
 
-def fake_robot_for(parts: ModeParts, target: InteractionTarget) -> FakeRobot:
+def fake_surfaces(parts: ModeParts, target: InteractionTarget) -> dict[str, FakeRobot]:
+    """The surfaces every mode is driven on, at `target`: a rigid block, a soft spring and
+    a sliding box, with the mode's sensors answering plausible readings.
+
+    A contact mode's decision (rigid or soft, slides or holds) has one of them on each
+    side, so each branch of its converter runs at least once.
+    """
     sensors = {k: v for k, v in _DEFAULT_READINGS.items() if k in parts.manifest.needs}
-    return FakeRobot(
-        surface_point=target.point,
-        surface_normal=target.normal,
-        sensors=sensors,
-        capabilities=frozenset({"wrench", "rgbd", *parts.manifest.needs}),
+    options: dict[str, Any] = {
+        "sensors": sensors,
+        "capabilities": frozenset({"wrench", "rgbd", *parts.manifest.needs}),
+    }
+    return {
+        "rigid_block": FakeRobot.rigid_block(target.point, target.normal, **options),
+        "soft_spring": FakeRobot.soft_spring(target.point, target.normal, **options),
+        "sliding_box": FakeRobot.sliding_box(target.point, target.normal, **options),
+    }
+
+
+def fake_robot_for(parts: ModeParts, target: InteractionTarget) -> FakeRobot:
+    """A rigid block at `target` with the mode's sensors."""
+    return fake_surfaces(parts, target)["rigid_block"]
+
+
+def checked_label(parts: ModeParts, trace: Trace, where: str) -> Label:
+    """Convert `trace`; an AssertionError says which case gave a label outside the space."""
+    mode_id = parts.manifest.id
+    label = parts.converter.convert(trace)
+    assert isinstance(label, Label), (
+        f"mode {mode_id!r}: converter returned {type(label).__name__} on {where}, not a Label"
     )
+    try:
+        check_label(parts.manifest.label_space, label)
+    except ValueError as exc:
+        raise AssertionError(
+            f"mode {mode_id!r}: the converter's label on {where} is not in the label space: "
+            f"{exc}. The host would drop it as 'invalid_label'; map every branch of the "
+            "converter to a value of the manifest's label_space"
+        ) from None
+    return label
+
+
+def run_primitive(parts: ModeParts, robot: Any, target: InteractionTarget) -> Trace:
+    """Execute the primitive and stamp the trace with the mode id, as the host does."""
+    trace = parts.primitive.execute(robot, target, parts.sensor)
+    assert isinstance(trace, Trace), (
+        f"mode {parts.manifest.id!r}: primitive returned {type(trace).__name__}, not a Trace"
+    )
+    return replace(trace, mode=parts.manifest.id)
+
+
+def drive_surfaces(parts: ModeParts, target: InteractionTarget,
+                   robots: Mapping[str, Any]) -> dict[str, SurfaceOutcome]:
+    """Run primitive and converter on each robot; every label must fit the label space.
+
+    A part may report a failure (`InteractionFailed`: no contact, a saturated reading)
+    on a surface it cannot measure, as it would in a run; but at least one surface must
+    give a label, or the mode could never label anything.
+    """
+    outcomes: dict[str, SurfaceOutcome] = {}
+    for name, robot in robots.items():
+        outcome = SurfaceOutcome(name)
+        try:
+            outcome.trace = run_primitive(parts, robot, target)
+            outcome.label = checked_label(parts, outcome.trace, f"the fake {name}")
+        except InteractionFailed as exc:
+            outcome.failure = exc
+        outcomes[name] = outcome
+    space = parts.manifest.label_space
+    assert any(o.label is not None for o in outcomes.values()), (
+        f"mode {parts.manifest.id!r} labelled none of the fake surfaces: "
+        + "; ".join(o.describe(space) for o in outcomes.values())
+    )
+    return outcomes
+
+
+def check_expected(parts: ModeParts, outcomes: Mapping[str, SurfaceOutcome],
+                   expected: Mapping[str, Expectation]) -> None:
+    """Each surface named in `expected` gave the class (or a value in the range) stated."""
+    space = parts.manifest.label_space
+    mode_id = parts.manifest.id
+    for surface, want in expected.items():
+        assert surface in outcomes, (
+            f"expected names surface {surface!r}; the fake surfaces are {sorted(outcomes)}"
+        )
+        outcome = outcomes[surface]
+        assert outcome.label is not None, (
+            f"mode {mode_id!r} on the fake {outcome.describe(space)}; expected {want!r}"
+        )
+        if isinstance(want, str):
+            assert isinstance(space, CategoricalLabels), (
+                f"expected[{surface!r}] = {want!r} names a class, but mode {mode_id!r} is "
+                "continuous; give a (low, high) range"
+            )
+            got = space.classes[int(outcome.label.value)]
+            assert got == want, (
+                f"mode {mode_id!r} on the fake {surface}: {got!r}, expected {want!r}"
+            )
+        else:
+            low, high = want
+            value = float(outcome.label.value)
+            assert low <= value <= high, (
+                f"mode {mode_id!r} on the fake {surface}: {value:.4g}, expected {low}..{high}"
+            )
 
 
 def assert_mode_conforms(
@@ -118,12 +243,18 @@ def assert_mode_conforms(
     traces: Iterable[Trace] = (),
     robot: Any = None,
     maps: SurfaceMaps | None = None,
+    surfaces: Mapping[str, Any] | None = None,
+    expected: Mapping[str, Expectation] | None = None,
 ) -> ConformanceReport:
     """Run every conformance check on one mode; raise AssertionError on the first failure.
 
     `mode` is a mode id already in `registry`, or something to register into a fresh
     strict registry: a plugin module, its import path, a plugin object or a manifest.
-    `traces` are recorded or synthetic raw traces the converter must turn into valid labels.
+    The primitive runs at a feasible pixel of `maps` on each of `surfaces` (default:
+    `fake_surfaces`, a rigid block, a soft spring and a sliding box; `robot` adds one
+    more, named "robot"), and every label must fit the label space; `expected` says what
+    named surfaces must give. `traces` are recorded or synthetic raw traces (see
+    `load_trace`) the converter must turn into valid labels.
     """
     if registry is None:
         registry = ModeRegistry(strict=True)
@@ -154,24 +285,32 @@ def assert_mode_conforms(
     report.feasible_fraction = float(mask.mean())
     report.target = pick_target(parts, maps, mask)
 
-    robot = robot or fake_robot_for(parts, report.target)
-    trace = parts.primitive.execute(robot, report.target, parts.sensor)
-    assert isinstance(trace, Trace), f"primitive returned {type(trace).__name__}, not a Trace"
-    assert trace.mode == mode_id, f"trace.mode {trace.mode!r} != {mode_id!r}"
-    report.trace = trace
-    for raw in [trace, *traces]:
-        label = parts.converter.convert(raw)
-        assert isinstance(label, Label), f"converter returned {type(label).__name__}"
-        check_label(manifest.label_space, label)
-        report.labels.append(label)
+    robots = dict(surfaces if surfaces is not None else fake_surfaces(parts, report.target))
+    if robot is not None:
+        robots["robot"] = robot
+    report.surfaces = drive_surfaces(parts, report.target, robots)
+    check_expected(parts, report.surfaces, expected or {})
+    labelled = [o for o in report.surfaces.values() if o.label is not None]
+    report.trace = labelled[0].trace
+    report.labels = [o.label for o in labelled if o.label is not None]
+    for number, raw in enumerate(traces, start=1):
+        report.labels.append(checked_label(parts, raw, f"example trace {number}"))
     return report
 
 
 class ModeConformance:
-    """Subclass in a test module and set `plugin` (module or path) or `manifest`."""
+    """Subclass in a test module and set `plugin` (module or path) or `manifest`.
+
+    Override `example_traces()` to have the converter check recorded traces too (load
+    them with `load_trace`), and set `expected` to pin what the converter must say on
+    each fake surface, e.g. `{"rigid_block": "rigid", "soft_spring": "soft"}`.
+    """
 
     plugin: str | types.ModuleType | object | None = None
     manifest: ModeManifest | dict | None = None
+    #: Fake surface name (`rigid_block`, `soft_spring`, `sliding_box`) -> class name or
+    #: (low, high) value range the converter must give there.
+    expected: dict[str, Expectation] = {}
 
     def _registry(self) -> tuple[ModeRegistry, str]:
         registry = ModeRegistry(strict=True)
@@ -182,7 +321,11 @@ class ModeConformance:
         return registry, ids[0]
 
     def example_traces(self) -> list[Trace]:
-        """Override to feed recorded traces to the converter check."""
+        """Recorded or synthetic traces the converter must label validly (default none).
+
+        A recorded run keeps each interaction's trace: `load_trace(record_dir, index)`
+        rebuilds it, so a trace that once broke the converter becomes a regression test.
+        """
         return []
 
     def test_manifest_validates(self) -> None:
@@ -197,6 +340,12 @@ class ModeConformance:
         registry, mode_id = self._registry()
         check_feasibility(build_mode(registry, mode_id), box_on_table_view())
 
-    def test_mode_runs_on_fake_robot_and_labels(self) -> None:
+    def test_mode_runs_on_fake_surfaces_and_labels_within_its_space(self) -> None:
         registry, mode_id = self._registry()
-        assert_mode_conforms(mode_id, registry=registry, traces=self.example_traces())
+        assert_mode_conforms(mode_id, registry=registry, expected=self.expected)
+
+    def test_example_traces_label_within_its_space(self) -> None:
+        registry, mode_id = self._registry()
+        parts = build_mode(registry, mode_id)
+        for number, raw in enumerate(self.example_traces(), start=1):
+            checked_label(parts, raw, f"example trace {number}")
