@@ -1,17 +1,21 @@
 """The mode author's test kit: an isolated registry, a fake robot and the conformance checks.
 
 Installed with the SDK as a pytest plugin, so the fixtures below are available in any test
-suite without imports: `mode_registry`, `register_mode`, `fake_robot`.
+suite without imports: `mode_registry`, `register_mode`, `fake_robot`. `load_trace` reads
+a recorded interaction back for a converter regression test.
 """
 
 from probefield_sdk.testing.conformance import (
     ConformanceReport,
     ModeConformance,
+    SurfaceOutcome,
     assert_mode_conforms,
+    fake_surfaces,
     manifest_plugin,
     register_for_test,
 )
 from probefield_sdk.testing.fake_robot import FakeRobot
+from probefield_sdk.testing.recorded import load_trace
 from probefield_sdk.testing.synthetic_view import box_on_table_view
 
 __all__ = [
@@ -19,8 +23,11 @@ __all__ = [
     "FakeEntryPoint",
     "FakeRobot",
     "ModeConformance",
+    "SurfaceOutcome",
     "assert_mode_conforms",
     "box_on_table_view",
+    "fake_surfaces",
+    "load_trace",
     "manifest_plugin",
     "register_for_test",
 ]

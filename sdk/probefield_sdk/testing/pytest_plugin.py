@@ -30,5 +30,7 @@ def register_mode(mode_registry: ModeRegistry) -> Callable[..., list[str]]:
 
 @pytest.fixture
 def fake_robot() -> Callable[..., FakeRobot]:
-    """`fake_robot(surface_normal=..., stiffness=..., sensors=...)` -> a FakeRobot."""
+    """`fake_robot(surface_normal=..., stiffness=..., sensors=...)` -> a FakeRobot; its
+    `rigid_block`, `soft_spring` and `sliding_box` constructors are the simulator-like
+    surfaces the conformance kit drives."""
     return FakeRobot
