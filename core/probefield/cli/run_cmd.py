@@ -184,6 +184,19 @@ def summary(metrics: dict[str, Any]) -> str:
     return "\n".join(parts)
 
 
+def label_text(label: str | None, confidence: float | None,
+               detail: dict[str, Any] | None) -> str:
+    """'1.59 N (0.98; slope_n_per_m 300; r2 0.99)': the label, its confidence and the first
+    few plain entries of the converter's detail, which say why it labelled so."""
+    from probefield.record.report import detail_text
+
+    inside = [f"{confidence:.2f}"] if confidence is not None else []
+    if detail:
+        shown = detail_text(detail, limit=3)
+        inside += [shown] if shown else []
+    return f"{label} ({'; '.join(inside)})" if inside else str(label)
+
+
 class Progress:
     """A one-line progress bar on a terminal, one line per interaction otherwise."""
 
@@ -209,7 +222,9 @@ class Progress:
         bar = "#" * filled + "-" * (self.WIDTH - filled)
         metric = next((f"{k} {v:.3f}" for k, v in event.metrics.items()
                        if k in ("miou", "l1") and v is not None), "")
-        what = (f"{event.label} ({event.confidence:.2f})" if event.success
+        # the label's detail rides on the event once the loop sends it (InteractionEvent.detail)
+        detail = getattr(event, "detail", None)
+        what = (label_text(event.label, event.confidence, detail) if event.success
                 else f"failed: {event.reason}")
         t = event.timings
         line = (f"[{bar}] {event.index}/{event.total} {event.mode}: {what} | {metric} "

@@ -3,6 +3,8 @@
 Strip panels, left to right: the camera image with the chosen point, the uncertainty the
 choice was made on, the prediction, the ground truth (simulation) and the error (green
 right, red wrong, grey unscored). Classes keep one colour everywhere (the mesh palette).
+Under each panel a legend says what its colours mean (class names, or the value range
+and unit), so an image read on its own, or cut out into the montage, still says it.
 """
 
 from __future__ import annotations
@@ -17,6 +19,11 @@ from probefield.field.geometry import PALETTE
 
 UPSCALE = 2
 GREY = np.array([60, 60, 60], np.uint8)
+RIGHT = (40, 170, 60)
+WRONG = (210, 40, 40)
+FONT = cv2.FONT_HERSHEY_SIMPLEX
+LEGEND_ROW = 14  # px per legend line
+WHITE = (255, 255, 255)
 
 
 def _viridis(values: NDArray, low: float = 0.0, high: float = 1.0) -> NDArray[np.uint8]:
@@ -48,8 +55,8 @@ def error_image(prediction: NDArray, truth: NDArray, categorical: bool,
         scored = np.isfinite(truth)
         right = np.abs(np.nan_to_num(prediction) - np.nan_to_num(truth)) <= tolerance
     out = np.tile(GREY, (*truth.shape, 1))
-    out[scored & right] = (40, 170, 60)
-    out[scored & ~right] = (210, 40, 40)
+    out[scored & right] = RIGHT
+    out[scored & ~right] = WRONG
     return out
 
 
@@ -61,10 +68,60 @@ def _panel(image: NDArray, title: str) -> NDArray[np.uint8]:
     return big
 
 
+def _text(image: NDArray, text: str, x: int, y: int) -> None:
+    cv2.putText(image, text, (x, y), FONT, 0.35, WHITE, 1, cv2.LINE_AA)
+
+
+def swatch_legend(entries: Sequence[tuple[str, tuple[int, int, int]]], width: int
+                  ) -> NDArray[np.uint8]:
+    """One line per (name, colour): a square of the colour and its name."""
+    out = np.zeros((LEGEND_ROW * len(entries) + 4, width, 3), np.uint8)
+    for i, (name, colour) in enumerate(entries):
+        y = 2 + i * LEGEND_ROW
+        out[y + 2 : y + 12, 4:14] = colour
+        _text(out, name, 20, y + 11)
+    return out
+
+
+def ramp_legend(width: int, low: str, high: str, title: str = "") -> NDArray[np.uint8]:
+    """The viridis ramp with the values at its ends (and what it shows)."""
+    out = np.zeros((3 * LEGEND_ROW + 4, width, 3), np.uint8)
+    bar = _viridis(np.linspace(0.0, 1.0, width - 8)[None]).repeat(10, axis=0)
+    out[4:14, 4 : width - 4] = bar
+    _text(out, low, 4, 14 + LEGEND_ROW)
+    (w, _), _ = cv2.getTextSize(high, FONT, 0.35, 1)
+    _text(out, high, max(4, width - 4 - w), 14 + LEGEND_ROW)
+    if title:
+        _text(out, title, 4, 14 + 2 * LEGEND_ROW)
+    return out
+
+
+def class_entries(classes: Sequence[str], *images: NDArray | None
+                  ) -> list[tuple[str, tuple[int, int, int]]]:
+    """(name, palette colour) per class; unnamed classes (no names given) as 'class i'."""
+    names = list(classes)
+    if not names:
+        seen = [int(np.max(a)) for a in images if a is not None and np.size(a) and np.max(a) >= 0]
+        names = [f"class {i}" for i in range(max(seen, default=0) + 1)]
+    return [(name, tuple(int(v) for v in PALETTE[i % len(PALETTE)]))
+            for i, name in enumerate(names)]
+
+
+def _stack_legends(cells: Sequence[NDArray]) -> NDArray[np.uint8]:
+    height = max(c.shape[0] for c in cells)
+    return np.concatenate([np.pad(c, ((0, height - c.shape[0]), (0, 0), (0, 0)))
+                           for c in cells], axis=1)
+
+
 def interaction_strip(rgb: NDArray, pixel: tuple[int, int] | None, score: NDArray,
                       prediction: NDArray, truth: NDArray | None, *, categorical: bool,
-                      low: float = 0.0, high: float = 1.0, caption: str = "") -> NDArray:
-    """The five panels of one interaction, side by side."""
+                      low: float = 0.0, high: float = 1.0, caption: str = "",
+                      classes: Sequence[str] = (), unit: str = "") -> NDArray:
+    """The five panels of one interaction, side by side, each with its legend beneath.
+
+    `classes` names the class indices of a categorical head; `unit` labels a continuous
+    head's range.
+    """
     marked = np.ascontiguousarray(rgb[..., :3]).copy()
     if pixel is not None:
         r, c = pixel
@@ -81,7 +138,23 @@ def interaction_strip(rgb: NDArray, pixel: tuple[int, int] | None, score: NDArra
         _panel(error_image(prediction, truth, categorical, 0.1 * (high - low))
                if truth is not None else blank, "error"),
     ]
-    return np.concatenate(panels, axis=1)
+    width = panels[0].shape[1]
+    if categorical:
+        values = swatch_legend(class_entries(classes, prediction, truth), width)
+        tolerance = "the true class"
+    else:
+        suffix = f" {unit}" if unit else ""
+        values = ramp_legend(width, f"{low:g}{suffix}", f"{high:g}{suffix}", "value")
+        tolerance = f"within {0.1 * (high - low):g}{' ' + unit if unit else ''}"
+    legends = [
+        swatch_legend([("chosen point", (255, 255, 0))], width),
+        ramp_legend(width, "certain", "uncertain"),
+        values,
+        values if truth is not None else np.zeros((1, width, 3), np.uint8),
+        swatch_legend([(f"right ({tolerance})", RIGHT), ("wrong", WRONG),
+                       ("not scored", tuple(int(v) for v in GREY))], width),
+    ]
+    return np.concatenate([np.concatenate(panels, axis=1), _stack_legends(legends)], axis=0)
 
 
 def montage(final_strip: NDArray, thumbnails: Sequence[NDArray], per_row: int = 8

@@ -2,7 +2,9 @@
 
 Everything is embedded (PNG as base64 data URIs), so the page can be mailed or archived
 alone. The metric curves are drawn with matplotlib from `metrics.json`; the table lists
-every interaction from `interactions.jsonl` with its label or failure reason.
+every interaction from `interactions.jsonl` with its label or failure reason, its
+confidence and the converter's `detail` (what it measured on the way: a fitted slope, a
+peak force), which is what a person checks a surprising label against.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import io
 from pathlib import Path
 from typing import Any
 
+from probefield.record.interaction import Interaction
 from probefield.record.run_record import IMAGES, RecordError, RunRecord, atomic_write
 
 CURVE_KEYS = ("miou", "false_confidence", "l1", "relative_error")
@@ -58,6 +61,38 @@ def _fmt(value: Any) -> str:
     return html.escape(str(value))
 
 
+def _detail_value(value: Any) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value).lower()
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)):
+        shown = ", ".join(_detail_value(v) for v in value[:4])
+        return f"[{shown}{', ...' if len(value) > 4 else ''}]"
+    if isinstance(value, dict):
+        return "{...}"
+    return str(value)
+
+
+def detail_text(detail: dict[str, Any], limit: int | None = None) -> str:
+    """A label's detail as 'key value; key value' (plain text), the first `limit` entries
+    of plain values only when given (for a one-line progress display)."""
+    items = list(detail.items())
+    if limit is not None:
+        items = [(k, v) for k, v in items
+                 if isinstance(v, (int, float, bool, str)) and len(str(v)) <= 24][:limit]
+    return "; ".join(f"{key} {_detail_value(value)}" for key, value in items)
+
+
+def label_caption(entry: Interaction) -> str:
+    """What the interaction gave, for a person: label, confidence and detail, or failure."""
+    if entry.success and entry.label is not None:
+        text = f"{entry.label.name} (confidence {entry.label.confidence:.2f})"
+        detail = detail_text(entry.label.detail)
+        return f"{text}: {detail}" if detail else text
+    return f"failed: {entry.reason}" + (f" ({entry.message})" if entry.message else "")
+
+
 def write_report(root: str | Path, out: str | Path | None = None) -> Path:
     record = RunRecord.open(root)
     metrics = record.metrics()
@@ -70,7 +105,8 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
     parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
              "</title><style>body{font-family:sans-serif;margin:2em;max-width:1400px}"
              "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;"
-             "padding:3px 6px}img{max-width:100%}.fail{color:#b00}</style></head><body>",
+             "padding:3px 6px}img{max-width:100%}.fail{color:#b00}"
+             ".detail{font-size:12px;max-width:40em}</style></head><body>",
              f"<h1>{html.escape(title)}</h1>"]
     summary = {k: metrics[k] for k in ("status", "interactions", "successes", "wall_s",
                                        "rescans", "miou", "false_confidence", "l1",
@@ -86,23 +122,29 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
     if montage.exists():
         parts.append(f"<h2>Final map</h2><img src='{_data_uri(montage.read_bytes())}'>")
     parts.append("<h2>Interactions</h2><table><tr><th>#</th><th>mode</th><th>pixel</th>"
-                 "<th>point (m)</th><th>result</th><th>confidence</th><th>metrics after</th>"
-                 "</tr>")
+                 "<th>point (m)</th><th>result</th><th>confidence</th><th>detail</th>"
+                 "<th>metrics after</th></tr>")
     for e in entries:
-        result = (html.escape(e.label.name) if e.success and e.label
+        measured = e.success and e.label is not None
+        result = (html.escape(e.label.name) if measured and e.label
                   else f"<span class='fail'>failed: {html.escape(str(e.reason))}</span>")
         confidence = _fmt(e.label.confidence) if e.label else ""
+        detail = (html.escape(detail_text(e.label.detail)) if measured and e.label
+                  else html.escape(e.message or ""))
         after = ", ".join(f"{k} {_fmt(v)}" for k, v in e.metrics.items()
                           if "." in k and v is not None)
         point = ", ".join(f"{x:.3f}" for x in e.point)
         parts.append(f"<tr><td>{e.index}</td><td>{html.escape(e.mode)}</td>"
                      f"<td>{list(e.pixel)}</td><td>{point}</td><td>{result}</td>"
-                     f"<td>{confidence}</td><td>{after}</td></tr>")
+                     f"<td>{confidence}</td><td class='detail'>{detail}</td><td>{after}</td>"
+                     "</tr>")
     parts.append("</table><h2>Each interaction</h2>")
     for e in entries:
         image = record.root / IMAGES / f"{e.index:04d}.png"
         if image.exists():
-            parts.append(f"<p>#{e.index}</p><img src='{_data_uri(image.read_bytes())}'>")
+            parts.append(f"<p>#{e.index} {html.escape(e.mode)}: "
+                         f"{html.escape(label_caption(e))}</p>"
+                         f"<img src='{_data_uri(image.read_bytes())}'>")
     parts.append("</body></html>")
     path = Path(out) if out is not None else record.root / "report.html"
     atomic_write(path, "\n".join(parts).encode())
