@@ -104,3 +104,18 @@ def test_feasible_pixels_face_the_camera_off_edges_and_above_the_table() -> None
     cos_view = np.sum(maps.normals * -maps.view_directions, axis=-1)
     assert np.all(cos_view[mask] >= np.cos(np.deg2rad(60.0)))
     assert not FacingSurface(TemperatureSettings(max_view_angle_deg=30.0))(maps).any()
+
+
+def test_the_example_readme_walks_through_every_module_and_hook():
+    from pathlib import Path
+
+    import probefield_temperature
+
+    package = Path(probefield_temperature.__file__).parent
+    readme = (package.parent / "README.md").read_text()
+    for module in sorted(package.glob("*.py")):
+        assert module.name in readme, f"README.md does not explain {module.name}"
+    hooks = [name for name in dir(probefield_temperature) if name.startswith("register_")]
+    assert hooks
+    for hook in hooks:
+        assert f"def {hook}(" in readme, f"README.md does not show the {hook} hook"
