@@ -24,8 +24,9 @@ class GuardedMove:
     bounds the travel (m) of the commanded setpoint. The robot tracks the setpoint with a
     compliant (impedance) controller of translational `stiffness` (N/m), so while pressing
     the force rises at about stiffness x speed. First contact with a stiff surface adds an
-    impact transient proportional to the speed (the arm's momentum; ~330 N s/m x speed in
-    simulation), so approach slowly, or touch first and press from rest as push does.
+    impact transient proportional to the speed (the arm's momentum; in simulation it peaks
+    at ~450 N s/m x speed, ~330 in the first sample; docs/sdk.md has the figures), so
+    approach slowly, or touch first and press from rest as push does.
     `stop_on`, when given, is polled with the trace so far (at 100 Hz in simulation) and
     ends the move when it returns True. The robot enforces its own force limit too.
     """
