@@ -232,7 +232,7 @@ class Progress:
         metric = next((f"{k} {v:.3f}" for k, v in event.metrics.items()
                        if k in ("miou", "l1") and v is not None), "")
         # the label's detail rides on the event once the loop sends it (InteractionEvent.detail)
-        detail = getattr(event, "detail", None)
+        detail = event.detail
         what = (label_text(event.label, event.confidence, detail) if event.success
                 else f"failed: {event.reason}")
         t = event.timings

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from probefield.experiment.active_mode import ActiveMode
 from probefield.experiment.training_budget import TrainingBudget
@@ -45,6 +45,8 @@ def act(mode: ActiveMode, robot: PlannedRobot, target: InteractionTarget,
     with budget.while_moving() as moved:
         try:
             trace = mode.parts.primitive.execute(robot, target, mode.parts.sensor)
+            # the host says which mode a trace is of: a primitive may serve several modes
+            trace = replace(trace, mode=mode.id)
             try:
                 label = mode.parts.converter.convert(trace)
             except (InteractionFailed, ValueError, RobotUnavailable):

@@ -20,7 +20,7 @@ import itertools
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -79,6 +79,8 @@ class InteractionEvent:
     metrics: dict[str, float]
     uncertainty: float
     timings: dict[str, float]
+    #: What the converter measured on the way (`Label.detail`), worth showing a person.
+    detail: dict[str, Any] = field(default_factory=dict)
 
 
 class Experimenter:
@@ -316,7 +318,8 @@ class Experimenter:
             entry.label.name if entry.label else None,
             entry.label.confidence if entry.label else None,
             {k: v for k, v in point.items() if k != "interactions"},
-            mean_uncertainty(view_maps, mode.head.name), timings))
+            mean_uncertainty(view_maps, mode.head.name), timings,
+            entry.label.detail if entry.label else {}))
 
 
 def _check_base_frame(scene: Scene) -> None:

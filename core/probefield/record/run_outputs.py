@@ -73,7 +73,8 @@ class ImageStrips:
         strip = images.interaction_strip(
             chosen.rgb, pixel, chosen.heads[head.name].score,
             after.heads[head.name].prediction, truth, categorical=head.kind == "categorical",
-            low=head.minimum, high=head.maximum, caption=caption)
+            low=head.minimum, high=head.maximum, caption=caption, classes=head.classes,
+            unit=head.unit)
         self.record.write_png(f"images/{name}.png", strip)
         panel_w = strip.shape[1] // 5
         self.thumbnails.append(strip[:, 2 * panel_w : 3 * panel_w])
