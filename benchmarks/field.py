@@ -51,10 +51,11 @@ def run_scene(scene: str, preset_name: str, geometry_s: float, label_s: float,
     from probefield.field.trainer import FieldTrainer
     from probefield.field.views import render_view
     from probefield.maps.table_model import restrict_table_class
+    from probefield.plugin_host import shared_registry
     from probefield.selection.entropy_selector import clip_high, gaussian_smooth, pick_best
     from probefield.sim.factory import make_sim_robot
 
-    robot = make_sim_robot(scene, seed=0)
+    robot = make_sim_robot(scene, seed=0, registry=shared_registry())
     frames = [robot.capture(c) for c in robot.world.view_cameras]
     prop_name = PROPERTY[scene]
     prop = robot.world.scene.properties[prop_name]

@@ -29,7 +29,7 @@ from probefield.maps.uncertainty import normalised_entropy
 from probefield.maps.view_maps import view_breaks
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
-from probefield.plugin_host import load_plugins
+from probefield.plugin_host import load_plugins, shared_registry
 from probefield.selection.selection_step import select_target
 from probefield.selection.strategies import EntropyStrategy
 from probefield.sim.factory import make_sim_robot
@@ -48,7 +48,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(2)
 
-    robot = make_sim_robot(args.scene)
+    robot = make_sim_robot(args.scene, registry=shared_registry())
     frames = [robot.capture(c) for c in robot.world.view_cameras]
     prop = robot.world.scene.properties["rigidity"]
     trainer = FieldTrainer(preset("default"), [HeadSpec("rigidity", "categorical",

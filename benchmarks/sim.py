@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from probefield.plugin_host import shared_registry
 from probefield.scenes import builtin_scene_names
 from probefield.sim.factory import make_sim_robot
 from probefield.sim.scene_builder import TIMESTEP
@@ -40,7 +41,7 @@ def main() -> None:
     parser.add_argument("--renders", type=int, default=20)
     args = parser.parse_args()
 
-    robot = make_sim_robot("material-objects")
+    robot = make_sim_robot("material-objects", registry=shared_registry())
     camera = robot.world.view_cameras[0]
     robot.capture(camera)  # first render initialises the GL context
     cam = robot._cameras[camera]
@@ -54,7 +55,7 @@ def main() -> None:
     print(f"640x480 RGB-D + ground-truth segmentation:     median {full:6.1f} ms")
     robot.close()
 
-    robot = make_sim_robot("tiny-test")
+    robot = make_sim_robot("tiny-test", registry=shared_registry())
     soft = robot.world.scene.objects[0]
     top = np.array(soft.pose.position) + [0, 0, soft.shape.size[2] / 2]
     above = Pose.approaching(top + [0, 0, 0.06], [0, 0, -1])
@@ -68,9 +69,9 @@ def main() -> None:
     robot.close()
 
     for name in builtin_scene_names():
-        make_sim_robot(name).close()  # fills the cloth cache if needed
+        make_sim_robot(name, registry=shared_registry()).close()  # fills the cloth cache if needed
         start = time.perf_counter()
-        make_sim_robot(name).close()
+        make_sim_robot(name, registry=shared_registry()).close()
         print(f"build {name:<18} (cloth from cache): {time.perf_counter() - start:6.2f} s "
               "(bar <= 5 s)")
 

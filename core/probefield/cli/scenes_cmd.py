@@ -16,6 +16,7 @@ from typing import Any
 from probefield.cli import config_cmd
 from probefield.cli.errors import CliError
 from probefield.cli.tables import format_table
+from probefield.plugin_host import shared_registry
 from probefield.scenes import LoadedScene, SceneError, builtin_scene_names, load_scene
 from probefield.scenes.schema import (
     Box,
@@ -222,7 +223,7 @@ def render_scene(args: argparse.Namespace) -> int:
     from probefield.sim.scene_builder import WRIST_CAMERA
     from probefield.sim.scene_images import write_view
 
-    robot = make_sim_robot(loaded, seed=args.seed)
+    robot = make_sim_robot(loaded, seed=args.seed, registry=shared_registry())
     try:
         views = [WRIST_CAMERA, *robot.world.view_cameras]
         for view in views:

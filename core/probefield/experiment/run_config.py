@@ -45,7 +45,7 @@ class ScanConfig(_Model):
                                  "longest side for the collision mesh.")
 
 
-class TrainingConfig(_Model):
+class TrainingSchedule(_Model):
     """Training between interactions."""
 
     per_interaction_s: float = Field(2.0, ge=0.0, description="Training (s) after each label, "
@@ -173,7 +173,7 @@ class RunConfig(_Model):
     heldout: bool = Field(True, description="In simulation, also score the map from the "
                           "scene's fixed cameras at the end.")
     scan: ScanConfig = Field(default_factory=ScanConfig)
-    training: TrainingConfig = Field(default_factory=TrainingConfig)
+    training: TrainingSchedule = Field(default_factory=TrainingSchedule)
     selection: SelectionConfig = Field(default_factory=SelectionConfig)
     disturbance: DisturbanceConfig = Field(default_factory=DisturbanceConfig)
 

@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 
-from probefield.experiment.run_config import TrainingConfig
+from probefield.experiment.run_config import TrainingSchedule
 from probefield.field.trainer import FieldTrainer
 
 log = logging.getLogger(__name__)
@@ -31,7 +31,7 @@ class MotionTime:
 class TrainingBudget:
     """Trains `trainer` for budgets in seconds; `clock`: the simulator's, None on a real arm."""
 
-    def __init__(self, trainer: FieldTrainer, config: TrainingConfig,
+    def __init__(self, trainer: FieldTrainer, config: TrainingSchedule,
                  clock: Callable[[], float] | None, phase_s: Counter[str]) -> None:
         self.trainer, self.config, self.clock, self.phase_s = trainer, config, clock, phase_s
 

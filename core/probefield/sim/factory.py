@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from probefield.plugin_host import shared_registry
 from probefield.scenes.loading import LoadedScene
 from probefield.sim.scene_builder import build_world
 from probefield.sim.sim_robot import SimRobot
@@ -20,11 +19,12 @@ def simulated_sensors(registry: ModeRegistry) -> dict[str, object]:
 
 
 def make_sim_robot(
-    scene: str | Path | LoadedScene, *, seed: int = 0, registry: ModeRegistry | None = None,
+    scene: str | Path | LoadedScene, *, registry: ModeRegistry, seed: int = 0,
     wrench_noise_n: float | None = None,
 ) -> SimRobot:
-    """Compile the scene and wrap it as a robot backend (sensors from installed plugins)."""
+    """Compile the scene and wrap it as a robot backend, with the sensor models the
+    `registry`'s plugins provide (passed in: the simulator does not discover plugins)."""
     world = build_world(scene, seed=seed)
-    sensors = simulated_sensors(registry or shared_registry())
+    sensors = simulated_sensors(registry)
     noise = world.scene.robot.wrench_noise_n if wrench_noise_n is None else wrench_noise_n
     return SimRobot(world, seed=seed, wrench_noise_n=noise, sensors=sensors)
