@@ -93,6 +93,8 @@ def propagated_scores(strategy: StrategyHooks, view: ScanView,
         return {}
     values, fill = _typed(readings_in_view(readings, view, width), spec)
     spread = strategy.propagated_map(segment_images(view, width), values, fill)
+    if spread is None:
+        return {}
     labels = _with_table(spread, spec, table, table_class)
     if spec.kind == "categorical":
         return {"propagated_miou": miou(labels, truth)}

@@ -33,10 +33,6 @@ class Outcome:
     #: The traceback of a part that raised (reason `primitive_error`/`converter_error`).
     traceback: str | None = None
 
-    @property
-    def success(self) -> bool:
-        return self.failure is None
-
 
 def act(mode: ActiveMode, robot: PlannedRobot, target: InteractionTarget,
         budget: TrainingBudget) -> Outcome:
@@ -49,12 +45,11 @@ def act(mode: ActiveMode, robot: PlannedRobot, target: InteractionTarget,
             trace = replace(trace, mode=mode.id)
             try:
                 label = mode.parts.converter.convert(trace)
+                check_label(mode.parts.manifest.label_space, label)
             except (InteractionFailed, ValueError, RobotUnavailable):
                 raise
             except Exception as exc:
                 failure, raised = _raised(mode, "converter", exc)
-            else:
-                check_label(mode.parts.manifest.label_space, label)
         except InteractionFailed as exc:
             failure = (exc.reason, str(exc))
         except ValueError as exc:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import itertools
 import logging
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -131,14 +132,14 @@ class Experimenter:
     def run(self, *, resume: bool = False) -> dict[str, Any]:
         state = self.state
         state.started = time.perf_counter()
-        done_before: list[Interaction] = []
         loaded_weights = False
         if resume:
-            done_before, loaded_weights = self.book.load_previous(state)
+            state.entries, loaded_weights = self.book.load_previous(state)
+            state.failures = Counter(e.reason for e in state.entries if not e.success)
         try:
             self.survey.scan_and_fit(state, REFIT_S if resume and loaded_weights else None)
-            if done_before:
-                self.scene_update.replay(state, done_before)
+            if state.entries:
+                self.scene_update.replay(state)
             if not state.curve:
                 state.curve.append(self.book.curve_point(state, 0)[0])
             self.book.write_metrics(state)

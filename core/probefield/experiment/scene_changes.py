@@ -8,7 +8,6 @@ scene-changing mode, a disturbance's re-scan and `--resume`.
 from __future__ import annotations
 
 import logging
-from collections import Counter
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -123,22 +122,18 @@ class SceneUpdate:
             self.trainer.keyframes.frames.clear()
         # the scene changed: more than a resume's refit, the weights know the old scene
         self.survey.scan_and_fit(state, max(REFIT_S, self.config.scan.geometry_s / 3))
-        self.replay(state, state.entries, latest)
+        self.replay(state, latest)
 
-    def replay(self, state: RunState, entries: Sequence[Interaction],
-               latest: Interaction | None = None) -> None:
-        """Labels back by their 3D points, and the tried points masked, on the current
-        views; `latest` (an interaction not yet in `state.entries`) with them. On a resume
-        `entries` become the run's."""
-        every = [*entries, *([latest] if latest is not None else [])]
+    def replay(self, state: RunState, latest: Interaction | None = None) -> None:
+        """The run's interactions (and `latest`, one not yet in `state.entries`) back on
+        the current views: labels by their 3D points, the tried points masked."""
+        every = [*state.entries, *([latest] if latest is not None else [])]
         replay_labels(self.trainer, state.views, self.modes, every)
         for mode in self.modes:
             mode.queries = {v.keyframe: self.replayed_query(state, v, every, mode.id)
                             for v in state.query_views()}
-            self._views_changed(state, mode, every)
-        if not state.entries:
-            state.entries = list(entries)
-            state.failures = Counter(e.reason for e in entries if not e.success)
+            if mode.strategy.observes_views:
+                self._views_changed(state, mode, every)
 
     def _views_changed(self, state: RunState, mode: ActiveMode,
                        entries: Sequence[Interaction]) -> None:

@@ -205,7 +205,7 @@ class RunSession:
         for mode_id in c.modes:
             _check_mode(registry, mode_id, c.mode_settings.get(mode_id), loaded.scene)
         unused = sorted(set(c.mode_settings) - set(c.modes))
-        if unused:
+        if unused and not self.resume:  # a record may predate this check: let it go on
             raise SessionError(f"mode_settings names {', '.join(map(repr, unused))}, which "
                                f"this run does not run (modes: {', '.join(c.modes)}); fix "
                                "the mode id or add it to modes")

@@ -50,8 +50,17 @@ class RecordedLabel(BaseModel):
     @field_validator("value", mode="before")
     @classmethod
     def _plain(cls, value: Any) -> Any:
-        """A numpy integer stays an integer (pydantic would make it a float)."""
-        return value.item() if isinstance(value, np.generic) else value
+        """A numpy scalar (or 0-d array) as the Python number it holds: an integer stays an
+        integer, which pydantic would make a float."""
+        if isinstance(value, np.generic) or (isinstance(value, np.ndarray) and value.ndim == 0):
+            return value.item()
+        return value
+
+    @field_validator("detail", mode="before")
+    @classmethod
+    def _json_keys(cls, value: Any) -> Any:
+        """Keys as JSON will write them, whatever a converter used."""
+        return {str(k): v for k, v in value.items()} if isinstance(value, dict) else value
 
 
 class Interaction(BaseModel):
@@ -123,7 +132,7 @@ def readings(entries: Iterable[Interaction], mode_id: str
              ) -> list[tuple[NDArray[np.float64], int | float]]:
     """(point, label value) of the mode's measured interactions."""
     return [(e.reading_point(), e.label.value) for e in entries
-            if e.mode == mode_id and e.measured() and e.label is not None]
+            if e.mode == mode_id and e.success and e.label is not None]
 
 
 def record_schema() -> dict[str, Any]:

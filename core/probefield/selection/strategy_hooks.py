@@ -50,6 +50,11 @@ class StrategyHooks:
         if self._for_mode is not None:
             self._for_mode(manifest)
 
+    @property
+    def observes_views(self) -> bool:
+        """It wants `views_changed` (so the loop need not make its images otherwise)."""
+        return self._views_changed is not None
+
     def views_changed(self, images: Mapping[str, NDArray], tried: Sequence[Pixel]) -> None:
         if self._views_changed is not None:
             self._views_changed(images, list(tried))
