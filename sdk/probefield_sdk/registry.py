@@ -141,15 +141,21 @@ class ModeRegistry:
         try:
             plugin = entry_point.load()
         except Exception as exc:
-            stage = "import"
+            stage, message = "import", f"{type(exc).__name__}: {exc}"
             module = entry_point.value.partition(":")[0]
             if isinstance(exc, AttributeError) or (
                 isinstance(exc, ModuleNotFoundError) and exc.name == module
             ):
                 stage = "entry_point"
+            elif isinstance(exc, ValidationError):
+                # a manifest built while the plugin's module imports: its fields are wrong,
+                # which reinstalling would not fix
+                stage, message = "manifest", f"{exc.title} built on import: " + "; ".join(
+                    f"{'.'.join(str(p) for p in e['loc']) or '(top level)'}: {e['msg']}"
+                    for e in exc.errors())
             return self._fail(
                 PluginRecord(entry_point.name, distribution, version),
-                _Stage(stage, f"{type(exc).__name__}: {exc}"),
+                _Stage(stage, message),
                 start,
                 cause=exc,
             )
@@ -388,7 +394,10 @@ class ModeRegistry:
         if problems:
             raise UnknownMode(f"mode {mode_id!r} is not usable: {problems[0].error}")
         known = ", ".join(sorted(usable)) or "none"
-        raise UnknownMode(f"unknown mode {mode_id!r}; known modes: {known}")
+        broken = ", ".join(f"{r.name} ({r.status} at {r.stage})" for r in self.broken())
+        hint = (f"; plugins that did not load and may provide it: {broken} (run 'probefield "
+                "doctor' for the fixes)") if broken else ""
+        raise UnknownMode(f"unknown mode {mode_id!r}; known modes: {known}{hint}")
 
     def shared_parts(self) -> list[dict[str, str]]:
         return [asdict(p) for p in self._parts]

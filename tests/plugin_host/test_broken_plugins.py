@@ -21,6 +21,21 @@ BROKEN_CASES = {
         stage="manifest",
         words="does not fit a categorical label space",
     ),
+    # the scaffold's layout: the manifest is built when the module imports, with a typo
+    "manifest_built_on_import": dict(
+        source=(
+            "from probefield_sdk import ModeManifest, hookimpl\n\n"
+            "MANIFEST = ModeManifest(api_version='1.0', id='typo', title='x', property='p',\n"
+            "    label_space=dict(kind='categorical', classes=['a', 'b']), loss='ce',\n"
+            "    sensor='m:a', primitive='m:a', feasibility='m:a', converter='m:a',\n"
+            "    sesnors='m:a')\n\n"
+            "@hookimpl\n"
+            "def register_modes(register):\n"
+            "    register(MANIFEST)\n"
+        ),
+        stage="manifest",
+        words="sesnors: Extra inputs are not permitted",
+    ),
     "future_api": dict(source=None, api="2.0", stage="api_version", words="targets SDK api 2.0"),
 }
 
@@ -50,6 +65,16 @@ def test_host_lists_good_modes_and_doctor_names_the_broken_plugin(site, run_cli,
     assert f"stage '{BROKEN_CASES[case]['stage']}'" in doctor.stdout
     assert BROKEN_CASES[case]["words"] in doctor.stdout
     assert "fix:" in doctor.stdout
+
+
+def test_a_run_of_a_mode_whose_plugin_did_not_load_says_which_plugin_and_where(site, run_cli,
+                                                                             tmp_path):
+    _install_case(site, "manifest_built_on_import")
+    result = run_cli("run", "--quiet", "--scene", "tiny-test", "--mode", "typo",
+                     "--out", str(tmp_path / "run"))
+    assert result.code == 2 and "Traceback" not in result.stderr
+    assert "manifest_built_on_import (failed at manifest)" in result.stderr
+    assert "probefield doctor" in result.stderr
 
 
 def test_entry_point_that_points_nowhere_is_reported(site, run_cli):
