@@ -72,6 +72,15 @@ def test_validate_of_a_run_config_checks_the_cell_it_names(tmp_path, capsys):
     ]
 
 
+def test_validate_of_a_run_config_checks_what_a_run_would_before_recording(tmp_path, capsys):
+    """A typo in a mode's settings is found by validate, not only by the run."""
+    run = _write(tmp_path / "run.yaml", {"scene": "tiny-test", "modes": ["poke"],
+                                         "mode_settings": {"poke": {"standof_m": 0.05}}})
+    assert main(["config", "validate", str(run)]) == 2
+    err = capsys.readouterr().err
+    assert f"{run}: settings of mode 'poke': standof_m" in err
+
+
 def test_the_kind_can_be_given_when_the_fields_would_mislead(tmp_path, capsys):
     cell = _write(tmp_path / "real.yaml", CELL)
     assert main(["config", "validate", str(cell), "--kind", "scene"]) == 2

@@ -50,7 +50,12 @@ def check_file(path: str | Path, kind: ConfigKind | None = None) -> tuple[Config
 
         return kind, load_real_config(path)
     if kind == "run":
-        from probefield.experiment.run_config import load_run_config
+        from probefield.experiment.session import RunSession, SessionError
 
-        return kind, load_run_config(path)
+        session = RunSession.for_dry_run(config_file=path)
+        try:  # what a run checks before it records anything: its scene, modes, settings
+            session.check_inputs()
+        except SessionError as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+        return kind, session.config
     raise ConfigError(f"{path}: unknown config kind {kind!r}; one of {', '.join(KINDS)}")

@@ -187,6 +187,11 @@ class RunSession:
         overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
         return cls(load_run_config(config_file, **overrides), None, resume=False)
 
+    def check_inputs(self) -> None:
+        """Every check a run makes before it records anything (`probefield config
+        validate`); raises SessionError naming the first problem. Touches no hardware."""
+        self._inputs()
+
     def _inputs(self) -> tuple[LoadedScene, Any]:
         """The scene the loop plans in and the plugin registry, checked, with the robot's
         backend known (its hardware is not touched yet)."""
