@@ -6,6 +6,8 @@ with its reason, masks the point so it is not tried again, and keeps the run goi
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class InteractionFailed(Exception):
     """Base of every recoverable interaction failure; `reason` is a short machine tag."""
@@ -52,3 +54,10 @@ class InvalidReading(SensorFault):
     """NaN, infinite or wrongly shaped data."""
 
     reason = "invalid_reading"
+
+
+def validation_problems(exc: Any, top: str = "(top level)") -> str:
+    """A pydantic ValidationError as `field.path: message; ...`, the one way the SDK names
+    what is wrong in a manifest or a mode's settings (`top` where an error has no field)."""
+    return "; ".join(f"{'.'.join(str(p) for p in err['loc']) or top}: {err['msg']}"
+                     for err in exc.errors())

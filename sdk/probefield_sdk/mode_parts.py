@@ -8,6 +8,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from probefield_sdk.errors import validation_problems
 from probefield_sdk.manifest import ModeManifest
 from probefield_sdk.parts import (
     FeasibilityRule,
@@ -55,9 +56,7 @@ def build_mode(
     try:
         validated = model.model_validate(dict(settings or {}))
     except ValidationError as exc:
-        problems = "; ".join(
-            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
-        )
+        problems = validation_problems(exc, top="")
         raise ModeSettingsError(f"settings of mode {mode_id!r}: {problems}") from exc
 
     def make(role: str) -> Any:

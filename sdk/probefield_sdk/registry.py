@@ -22,6 +22,7 @@ import pluggy
 from pydantic import BaseModel, ValidationError
 
 from probefield_sdk import hookspecs
+from probefield_sdk.errors import validation_problems
 from probefield_sdk.manifest import API_VERSION, ModeManifest, api_compatible, parse_api_version
 from probefield_sdk.references import module_exists, resolve_reference, split_reference
 
@@ -150,9 +151,8 @@ class ModeRegistry:
             elif isinstance(exc, ValidationError):
                 # a manifest built while the plugin's module imports: its fields are wrong,
                 # which reinstalling would not fix
-                stage, message = "manifest", f"{exc.title} built on import: " + "; ".join(
-                    f"{'.'.join(str(p) for p in e['loc']) or '(top level)'}: {e['msg']}"
-                    for e in exc.errors())
+                stage = "manifest"
+                message = f"{exc.title} built on import: {validation_problems(exc)}"
             return self._fail(
                 PluginRecord(entry_point.name, distribution, version),
                 _Stage(stage, message),
@@ -267,10 +267,7 @@ class ModeRegistry:
         try:
             return ModeManifest.model_validate(dict(data))
         except ValidationError as exc:
-            problems = "; ".join(
-                f"{'.'.join(str(p) for p in err['loc']) or 'manifest'}: {err['msg']}"
-                for err in exc.errors()
-            )
+            problems = validation_problems(exc, top="manifest")
             raise _Stage("manifest", f"mode {mode_id!r} manifest invalid: {problems}") from exc
 
     def _check_references(self, manifest: ModeManifest) -> None:
