@@ -130,6 +130,8 @@ class ModeRegistry:
         self._entries: list[ModeEntry] = []
         self._parts: list[_SharedPart] = []
         self._resolved: dict[str, Any] = {}
+        #: Plugins that are the host's own parts (`add_plugin(host=True)`).
+        self._host: set[str] = set()
 
     # -- loading -----------------------------------------------------------------------
 
@@ -166,9 +168,15 @@ class ModeRegistry:
 
     def add_plugin(
         self, name: str, plugin: object, *, distribution: str | None = None,
-        version: str | None = None, _started: float | None = None,
+        version: str | None = None, _started: float | None = None, host: bool = False,
     ) -> PluginRecord:
-        """Register an imported plugin object (a module or any object with hookimpls)."""
+        """Register an imported plugin object (a module or any object with hookimpls).
+
+        `host`: the plugin is the host's own built-ins, registered through the same hooks;
+        a plugin that shares one of its part names is the one in conflict, so a third
+        party cannot take a built-in away from every run."""
+        if host:
+            self._host.add(name)
         start = time.perf_counter() if _started is None else _started
         record = PluginRecord(name, distribution, version)
         if name in self.plugins:
@@ -335,11 +343,18 @@ class ModeRegistry:
             names.setdefault((part.kind, part.name), []).append(part.plugin)
         for (kind, part_name), owners in names.items():
             if len(owners) > 1:
+                builtin = [o for o in owners if o in self._host]
                 for owner in owners:
-                    conflicted[owner] = (
-                        f"shared {kind} {part_name!r} is registered by {', '.join(owners)}; "
-                        "disable one of them"
-                    )
+                    if builtin and owner not in builtin:
+                        conflicted[owner] = (
+                            f"shared {kind} {part_name!r} is a built-in of the host "
+                            f"({builtin[0]}); rename the plugin's {kind}"
+                        )
+                    elif not builtin:
+                        conflicted[owner] = (
+                            f"shared {kind} {part_name!r} is registered by "
+                            f"{', '.join(owners)}; disable one of them"
+                        )
         problems = dict(conflicted)
         for entry in self._entries:
             for kind in PART_KINDS:

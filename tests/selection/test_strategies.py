@@ -195,3 +195,21 @@ def test_segments_read_before_a_resume_are_not_read_again():
                    < RED_BOX[1].stop for r, c in picks)
     assert any(BLUE_BOX[0].start <= r < BLUE_BOX[0].stop and BLUE_BOX[1].start <= c
                < BLUE_BOX[1].stop for r, c in picks)
+
+
+def test_a_plugin_strategy_named_like_a_built_in_is_the_conflict_not_the_built_in():
+    from probefield_sdk import hookimpl
+
+    class Plugin:
+        @hookimpl
+        def register_strategies(self, register):
+            register("entropy", f"{__name__}:CornerStrategy", "my own entropy")
+
+    registry = ModeRegistry()
+    _add_builtins(registry)
+    registry.add_plugin("squatter", Plugin())
+    strategy = make_strategy("entropy", registry)
+    assert isinstance(strategy, EntropyStrategy)  # every run keeps the paper's rule
+    record = registry.plugins["squatter"]
+    assert record.status == "conflict" and "rename" in record.fix
+    assert registry.plugins["probefield"].status == "ok"

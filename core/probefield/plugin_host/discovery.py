@@ -105,7 +105,7 @@ def _add_builtins(registry: ModeRegistry) -> None:
     except metadata.PackageNotFoundError:  # run from a source tree without installing
         version = None
     registry.add_plugin(builtin_plugin.NAME, builtin_plugin, distribution="probefield",
-                        version=version)
+                        version=version, host=True)
 
 
 _shared: ModeRegistry | None = None
