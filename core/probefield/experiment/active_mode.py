@@ -65,11 +65,13 @@ def label_name(parts: ModeParts, value: float) -> str:
     return f"{float(value):.3g} {space.unit}"
 
 
-def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene: Scene
-             ) -> ActiveMode:
-    """Build a mode's parts for this run and refuse it (before anything moves) when the
-    robot lacks a capability it needs or another mode of the run maps the same property."""
-    parts = build_mode(registry, mode_id, config.mode_settings.get(mode_id))
+def activate(mode_id: str, config: RunConfig, registry: Any, backend: Any, scene: Scene,
+             parts: ModeParts | None = None) -> ActiveMode:
+    """The mode as this run drives it, from its `parts` (built here when not given), refused
+    (before anything moves) when the robot lacks a capability it needs or another mode of
+    the run maps the same property."""
+    if parts is None:
+        parts = build_mode(registry, mode_id, config.mode_settings.get(mode_id))
     missing = sorted(set(parts.manifest.needs) - set(backend.capabilities))
     if missing:
         raise RunRefused(f"mode {mode_id!r} needs {missing}, which this robot does not "

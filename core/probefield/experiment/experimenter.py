@@ -20,7 +20,7 @@ import itertools
 import logging
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,6 +55,7 @@ from probefield.robot.backend import RobotBackend, simulator_of
 from probefield.scenes.schema import Scene
 from probefield.selection.selection_step import Selection
 from probefield_sdk import InteractionTarget, MotionFailed
+from probefield_sdk.mode_parts import ModeParts
 
 log = logging.getLogger(__name__)
 
@@ -90,13 +91,17 @@ class Experimenter:
     def __init__(self, config: RunConfig, record: RunRecord, backend: RobotBackend,
                  scene: Scene, *, registry: Any,
                  on_event: Callable[[InteractionEvent], None] | None = None,
-                 on_phase: Callable[[str], None] | None = None, sink: Any = None) -> None:
+                 on_phase: Callable[[str], None] | None = None, sink: Any = None,
+                 parts: Mapping[str, ModeParts] | None = None) -> None:
+        """`parts`: the modes' parts already built (the session builds them to check the
+        run before it records anything), by mode id; the rest are built here."""
         _check_base_frame(scene)
         self.config, self.record, self.backend, self.scene = config, record, backend, scene
         self.on_event = on_event or (lambda event: None)
         self.sink = sink
         phase = on_phase or (lambda text: None)
-        self.modes = [activate(mode_id, config, registry, backend, scene)
+        built = parts or {}
+        self.modes = [activate(mode_id, config, registry, backend, scene, built.get(mode_id))
                       for mode_id in config.modes]
         self.state = RunState(
             table=TableModel(scene.table.height),  # its colour is learned from the scan

@@ -41,7 +41,7 @@ from probefield.record.run_record import RunRecord, atomic_write
 from probefield.robot.backend import RobotUnavailable
 from probefield.scenes.loading import LoadedScene
 from probefield.scenes.schema import Scene
-from probefield_sdk.mode_parts import ModeSettingsError, build_mode
+from probefield_sdk.mode_parts import ModeParts, ModeSettingsError, build_mode
 from probefield_sdk.registry import UnknownMode
 
 #: Fields a `--resume` may change; everything else must stay as recorded.
@@ -85,6 +85,8 @@ class RunSession:
         self.record = record
         self.resume = resume
         self._checked: tuple[LoadedScene, Any] | None = None
+        #: The modes' parts, built once by the checks and handed to the loop.
+        self._parts: dict[str, ModeParts] = {}
 
     @classmethod
     def prepare(cls, *, config_file: str | Path | None = None,
@@ -155,7 +157,7 @@ class RunSession:
             try:
                 experimenter = Experimenter(c, self.record, backend, loaded.scene,
                                             registry=registry, on_event=on_event,
-                                            on_phase=on_phase, sink=sink)
+                                            on_phase=on_phase, sink=sink, parts=self._parts)
             except (RunRefused, RunConfigError, ModeSettingsError) as exc:
                 raise SessionError(str(exc)) from None
             try:
@@ -208,7 +210,8 @@ class RunSession:
 
         registry = shared_registry()
         for mode_id in c.modes:
-            _check_mode(registry, mode_id, c.mode_settings.get(mode_id), loaded.scene)
+            self._parts[mode_id] = _check_mode(registry, mode_id,
+                                               c.mode_settings.get(mode_id), loaded.scene)
         unused = sorted(set(c.mode_settings) - set(c.modes))
         if unused and not self.resume:  # a record may predate this check: let it go on
             raise SessionError(f"mode_settings names {', '.join(map(repr, unused))}, which "
@@ -230,7 +233,7 @@ class RunSession:
 
 
 def _check_mode(registry: Any, mode_id: str, settings: dict[str, Any] | None,
-                scene: Scene) -> None:
+                scene: Scene) -> ModeParts:
     """Refuse, before anything is recorded, a mode that is unknown, whose settings or parts
     do not build, or whose property a simulated scene has no truth of (it would run
     unscored without a word)."""
@@ -239,7 +242,7 @@ def _check_mode(registry: Any, mode_id: str, settings: dict[str, Any] | None,
     except UnknownMode as exc:
         raise SessionError(str(exc)) from None
     try:
-        build_mode(registry, mode_id, settings)
+        parts = build_mode(registry, mode_id, settings)
     except ModeSettingsError as exc:
         raise SessionError(str(exc)) from None
     except Exception as exc:  # a part reference or a part's constructor: the plugin's bug
@@ -254,6 +257,7 @@ def _check_mode(registry: Any, mode_id: str, settings: dict[str, Any] | None,
                            f"which mode {mode_id!r} maps (it has: {known}); add "
                            f"`properties: {{{prop}: ...}}` to the scene (docs/scenes.md) or "
                            "choose a mode of a property it has")
+    return parts
 
 
 def _named(config: RunConfig) -> RunConfig:
