@@ -120,7 +120,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"mode {metrics.get('failing_mode')!r} kept raising (its tracebacks are in "
               f"{session.record.root}/interactions.jsonl); fix it, then continue with "
               f"'probefield run --resume {session.record.root}'", file=sys.stderr)
-    return 1 if metrics["status"] in ("aborted", "mode_failing") else 0
+    if metrics["status"] == "stuck":
+        print(f"stuck: no checked path back to the view ({metrics.get('stuck')}); the arm "
+              "stopped where it was. Free it (or clear what blocks it), then continue with "
+              f"'probefield run --resume {session.record.root}'", file=sys.stderr)
+    return 1 if metrics["status"] in ("aborted", "mode_failing", "stuck") else 0
 
 
 def dry_run(args: argparse.Namespace) -> int:

@@ -43,6 +43,7 @@ from probefield.experiment.scene_changes import REFIT_S, SceneUpdate
 from probefield.experiment.survey import Survey
 from probefield.experiment.target_choice import TargetChooser
 from probefield.experiment.training_budget import TrainingBudget
+from probefield.experiment.transfer_safety import TransferSafetyLog
 from probefield.field.config import preset
 from probefield.field.trainer import FieldTrainer
 from probefield.maps.table_model import TableModel
@@ -51,7 +52,7 @@ from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import TransferCheck
 from probefield.record.interaction import Interaction, RecordedLabel
 from probefield.record.run_record import RunRecord
-from probefield.robot.backend import RobotBackend, simulator_of
+from probefield.robot.backend import RobotBackend, contact_monitor_of, simulator_of
 from probefield.scenes.schema import Scene
 from probefield.selection.selection_step import Selection
 from probefield_sdk import InteractionTarget, MotionFailed
@@ -130,7 +131,8 @@ class Experimenter:
         self.scene_update = SceneUpdate(config, self.robot, self.trainer, world, self.modes,
                                         self.survey, disturbance, phase)
         self.book = RunBook(config, record, scene, self.trainer, self.modes, renderer,
-                            simulator)
+                            simulator, TransferSafetyLog(contact_monitor_of(backend),
+                                                         self.robot))
 
     # -- the run --------------------------------------------------------------------------
 
@@ -254,9 +256,11 @@ class Experimenter:
         try:
             self.scene_update.return_to_view(self.state)
         except MotionFailed as exc:
-            log.error("the robot cannot get back to its view (%s): stopping; the record is "
-                      "complete up to here", exc)
-            self.state.status = "aborted"
+            log.error("no checked path back to the view (%s): the arm stays where it is and "
+                      "the run stops as stuck; free the arm, then --resume %s", exc,
+                      self.record.root)
+            self.state.status = "stuck"
+            self.state.stuck = str(exc)
 
     def _label(self, number: int, mode: ActiveMode, view_maps: ViewMaps,
                selection: Selection, outcome: Outcome) -> list[int]:

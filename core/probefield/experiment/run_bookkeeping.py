@@ -13,6 +13,7 @@ from probefield.experiment.active_mode import ActiveMode
 from probefield.experiment.map_render import MapRenderer
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.run_state import RunState
+from probefield.experiment.transfer_safety import TransferSafetyLog
 from probefield.field.trainer import FieldTrainer
 from probefield.maps.view_maps import ViewMaps
 from probefield.record.interaction import Interaction, readings
@@ -29,9 +30,10 @@ class RunBook:
 
     def __init__(self, config: RunConfig, record: RunRecord, scene: Scene,
                  trainer: FieldTrainer, modes: Sequence[ActiveMode], renderer: MapRenderer,
-                 simulator: SimulatorFacilities | None) -> None:
+                 simulator: SimulatorFacilities | None, safety: TransferSafetyLog) -> None:
         self.config, self.record, self.scene, self.trainer = config, record, scene, trainer
         self.modes, self.renderer, self.simulator = list(modes), renderer, simulator
+        self.safety = safety
         self.strips = ImageStrips(record, scene, config.selection.width)
 
     def load_previous(self, state: RunState) -> tuple[list[Interaction], bool]:
@@ -51,6 +53,7 @@ class RunBook:
         state.curve = [p for p in previous.get("curve", []) if p["interactions"] == 0]
         state.curve += [{"interactions": e.index, **e.metrics} for e in entries]
         state.rescans = int(previous.get("rescans", 0))
+        self.safety.resume(previous)
         log.info("resuming %s after %d interaction(s)%s", self.record.root, len(entries),
                  " with the saved field" if loaded else "")
         return entries, loaded
@@ -98,9 +101,15 @@ class RunBook:
         }
         if state.failing_mode is not None:
             run["failing_mode"] = state.failing_mode
+        if state.stuck is not None:
+            run["stuck"] = state.stuck
+        run.update(self.safety.metrics())
         return run_metrics(run, state.curve, self.trainer.heads, state.heldout)
 
     def write_metrics(self, state: RunState) -> None:
+        """metrics.json now; the backend's transfer contacts since the last write belong
+        to the latest interaction (or to the scan, before the first)."""
+        self.safety.note(len(state.entries))
         self.record.write_metrics(self.metrics(state))
 
     def write_images(self, state: RunState, index: int, mode: ActiveMode, maps: ViewMaps,

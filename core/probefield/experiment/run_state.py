@@ -20,9 +20,10 @@ from probefield.record.interaction import Interaction
 
 #: How a run ended: `finished` (its interactions done), `confident` (the map is sure
 #: wherever a mode can act), `no_target` (nothing feasible left), `aborted` (too many
-#: failures in a row, or the robot cannot get back), `mode_failing` (a mode's part kept
-#: raising), `interrupted` (Ctrl-C), `error`.
-RunStatus = Literal["running", "finished", "confident", "no_target", "aborted",
+#: failures in a row), `stuck` (no checked path back to the view: the arm stopped where
+#: it was; resumable), `mode_failing` (a mode's part kept raising), `interrupted`
+#: (Ctrl-C), `error`.
+RunStatus = Literal["running", "finished", "confident", "no_target", "aborted", "stuck",
                     "mode_failing", "interrupted", "error"]
 
 
@@ -51,6 +52,8 @@ class RunState:
     heldout: dict[str, Any] | None = None
     #: With status `mode_failing`: the mode whose parts kept raising.
     failing_mode: str | None = None
+    #: With status `stuck`: why the arm found no checked way back to its view.
+    stuck: str | None = None
 
     def query_views(self) -> list[ScanView]:
         """The views targets are chosen in."""

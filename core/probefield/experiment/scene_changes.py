@@ -25,8 +25,9 @@ from probefield.feasibility.mask import QueryMask
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
+from probefield.motion.planner import PlanningFailed
 from probefield.record.interaction import Interaction
-from probefield_sdk import MotionFailed, Pose
+from probefield_sdk import MotionFailed
 
 log = logging.getLogger(__name__)
 
@@ -45,34 +46,23 @@ class SceneUpdate:
         self.on_phase = on_phase
 
     def return_to_view(self, state: RunState) -> None:
-        """Back to the interaction view; if the planner refuses, lift the tool and go back
-        checking against the table only.
+        """Back to the interaction view by a checked transfer against the table and the
+        field's mesh; from a contact the tool first retracts along its axis (the planner).
 
-        The view is a configuration the scan reached before the mesh existed; a refusal
-        there comes from a spurious blob of the field's mesh near the arm, and aborting the
-        run for it would lose more than the backend's own contact stop risks.
+        There is no unchecked fallback: a refusal (`PlanningFailed`, reason
+        `no_clear_path` or `collision`) leaves the arm where it is, and the loop ends the
+        run as `stuck`. A backend that stops a planned motion on an unexpected contact
+        leaves the arm in that contact: one more planned try starts from there, retracting
+        first.
         """
         goal = state.views[0].q
         try:
             self.robot.move_joints(goal)
-            return
+        except PlanningFailed:
+            raise
         except MotionFailed as exc:
-            log.warning("return to the view refused (%s); planning against the table only",
-                        exc)
-        self.world.remove("scene")
-        try:
-            try:
-                self.robot.move_joints(goal)
-            except MotionFailed as exc:
-                log.warning("still refused (%s); lifting the tool first", exc)
-                backend = self.robot.backend
-                here = backend.tool_pose("poke_tip")
-                backend.move_to(Pose(here.position + [0.0, 0.0, 0.1], here.rotation),
-                                tool="poke_tip")
-                self.robot.move_joints(goal)
-        finally:
-            if state.mesh is not None:
-                self.world.add_mesh("scene", state.mesh)
+            log.warning("return to the view stopped (%s); planning again from here", exc)
+            self.robot.move_joints(goal)
 
     def look_again(self, state: RunState, mode: ActiveMode, latest: Interaction) -> bool:
         """Capture the interaction view again: a new keyframe after a scene change, else

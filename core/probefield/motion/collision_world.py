@@ -15,9 +15,14 @@ A named `allowed` set of links is not checked against the environment, so the po
 touch the object it pokes during the act phase (it is still checked against the arm).
 
 All geometry is in the robot base frame. A mesh is an FCL BVHModel, which reports surface
-crossings only: a capsule wholly inside a closed mesh is not a collision. A path checked at
-fine joint steps crosses the surface on its way in, so paths are safe; a lone configuration
-deep inside an object is not detected.
+crossings only: a capsule wholly inside a closed mesh is not a collision. So a path is
+checked swept, not sampled at fixed joint steps: `path_collides` subdivides it until no
+point of any capsule moves more than that capsule's own (inflated) radius between two
+checked configurations, so consecutive capsules overlap and cover the volume the link
+sweeps. A path from a free start cannot then enter an object without one checked
+configuration meeting its surface, however thin the object or fast the link. A lone
+configuration deep inside an object is still not detected; every motion starts from a
+checked one.
 """
 
 from __future__ import annotations
@@ -331,6 +336,28 @@ class CollisionWorld:
         steps = max(1, math.ceil(float(np.abs(b - a).max()) / max_step_rad))
         return a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
 
+    def swept(self, q_from: ArrayOrTensor, q_to: ArrayOrTensor, max_step_rad: float = 0.05,
+              margin: float = 0.0) -> Float[np.ndarray, "steps dof"]:
+        """Waypoints of the straight joint path, ends included, dense enough that between
+        two consecutive ones no capsule moves more than its radius plus its `margin`.
+
+        A rigid motion moves the points of a segment by an affine function of their place
+        on it, so the ends bound every point of the capsule (up to the curvature of the
+        path between two waypoints, which `max_step_rad` keeps small).
+        """
+        coarse = self.interpolate(q_from, q_to, max_step_rad)
+        if len(coarse) < 2:
+            return coarse
+        _, p0, p1 = self._placed(coarse)
+        moved = np.maximum(np.linalg.norm(np.diff(p0, axis=0), axis=-1),
+                           np.linalg.norm(np.diff(p1, axis=0), axis=-1))  # (N-1, C)
+        reach = self.radii + self._margins(margin)
+        splits = np.maximum(1, np.ceil((moved / reach).max(axis=1))).astype(int)
+        parts = [coarse[:1]]
+        for k, a, b in zip(splits, coarse[:-1], coarse[1:], strict=True):
+            parts.append(a + np.linspace(0.0, 1.0, k + 1)[1:, None] * (b - a))
+        return np.concatenate(parts)
+
     def path_collides(
         self,
         q_from: ArrayOrTensor,
@@ -339,7 +366,8 @@ class CollisionWorld:
         margin: float = 0.01,
         allowed: frozenset[str] | set[str] = frozenset(),
     ) -> bool:
-        """Whether the straight joint path collides at any waypoint, with `margin` [m] of
-        clearance to the environment; all waypoints go through one batched check."""
-        waypoints = self.interpolate(q_from, q_to, max_step_rad)
+        """Whether the straight joint path collides anywhere along its swept volume
+        (`swept`), with `margin` [m] of clearance to the environment; all waypoints go
+        through one batched check."""
+        waypoints = self.swept(q_from, q_to, max_step_rad, margin)
         return bool(self.in_collision_batch(waypoints, allowed, margin).any())

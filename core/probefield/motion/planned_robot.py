@@ -40,6 +40,8 @@ class PlannedRobot:
         self.workspace = None if workspace is None else (
             np.asarray(workspace[0], float), np.asarray(workspace[1], float))
         self.transfers = 0
+        #: Joint motions sent to the backend, every one of them a checked path segment.
+        self.checked_motions = 0
         self._hints: list[tuple[str, NDArray, NDArray]] = []
 
     def hint(self, tool: str, pose: NDArray, q: NDArray) -> None:
@@ -73,14 +75,16 @@ class PlannedRobot:
         path = plan_transfer(self.kinematics, self.world, self.backend.joint_positions(), pose,
                              tool, self.settings, goal_q=self._hinted(tool, pose))
         log.debug("transfer to %s with %d via(s)", pose.position.round(3), len(path) - 1)
-        for q in path:
-            self.backend.move_joints(q)
-        self.transfers += 1
+        self._follow(path)
 
     def move_joints(self, goal: NDArray) -> None:
         """A checked transfer to a joint goal (scan views, the interaction view)."""
-        for q in plan_joint_path(self.kinematics, self.world, self.backend.joint_positions(),
-                                 goal, self.settings):
+        self._follow(plan_joint_path(self.kinematics, self.world,
+                                     self.backend.joint_positions(), goal, self.settings))
+
+    def _follow(self, path: list[NDArray]) -> None:
+        for q in path:
+            self.checked_motions += 1
             self.backend.move_joints(q)
         self.transfers += 1
 

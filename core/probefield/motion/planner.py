@@ -12,7 +12,11 @@ collision check, in which the tool links may touch the scene (they are meant to)
 runs the act path back to the pre-contact pose.
 
 A path flagged in collision is never returned: every returned transfer segment was checked by
-`CollisionWorld.path_collides` and found free.
+`CollisionWorld.path_collides` (swept densely, see there) and found free. A transfer that
+starts in contact (after a press or a push) first retracts the tool along its own axis, the
+way it came in, and is planned from where it is clear; when neither that nor a lift clears
+the contact, or no free transfer exists, planning refuses with reason `no_clear_path` and the
+arm stays where it is. Nothing here ever falls back to an unchecked motion.
 """
 
 from __future__ import annotations
@@ -34,12 +38,19 @@ log = logging.getLogger(__name__)
 
 #: The frame lifted to `safe_height_m` when a straight transfer between joint goals is blocked.
 LIFT_FRAME = "poke_tip"
-#: How far the tool rises straight up to leave a contact the joint path cannot leave.
+#: How far a tool in contact backs off along its own axis (the approach it came in on)
+#: before the rest of a transfer is planned: more than any mode's standoff-plus-press.
+RETRACT_M = 0.08
+#: How far the tool rises straight up to leave a contact the retract cannot leave.
 ESCAPE_LIFT_M = 0.08
+#: The reason of a transfer that found no checked way: the arm stays where it is.
+NO_CLEAR_PATH = "no_clear_path"
 
 
 class PlanningFailed(MotionFailed):
-    """No plan: `reason` is 'no_ik' (unreachable), 'collision' (no free path) or 'workspace'."""
+    """No plan: `reason` is 'no_ik' (unreachable), 'collision' (the goal itself collides, or
+    no free path from a free start), 'no_clear_path' (no checked way out of a contact) or
+    'workspace'."""
 
     def __init__(self, reason: str, message: str | None = None) -> None:
         super().__init__(message or reason, reason=reason)
@@ -132,10 +143,10 @@ def plan_transfer(
             else _solve(kinematics, pose.matrix, q0, tool))
     if goal is None:
         raise PlanningFailed("no_ik", f"{tool} pose at {np.round(pose.position, 3)} unreachable")
+    start, escape = _escape_contact(world, q0, s, kinematics)
     if world.in_collision(goal, margin=s.margin_m):
         raise PlanningFailed("collision", f"{tool} at {np.round(pose.position, 3)} collides")
-    start, escape = _escape_contact(world, q0, goal, s, kinematics)
-    return [*escape, *_transfer_vias(kinematics, world, start, goal, tool, s), goal]
+    return [*escape, *_vias_from(kinematics, world, start, goal, tool, s, bool(escape)), goal]
 
 
 def plan_joint_path(
@@ -150,44 +161,68 @@ def plan_joint_path(
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
     q_goal = _numpy(goal).reshape(-1)
+    start, escape = _escape_contact(world, q0, s, kinematics)
     if world.in_collision(q_goal, margin=s.margin_m):
         raise PlanningFailed("collision", "the joint goal collides")
-    start, escape = _escape_contact(world, q0, q_goal, s, kinematics)
-    return [*escape, *_transfer_vias(kinematics, world, start, q_goal, LIFT_FRAME, s), q_goal]
+    return [*escape, *_vias_from(kinematics, world, start, q_goal, LIFT_FRAME, s,
+                                 bool(escape)), q_goal]
 
 
-def _escape_contact(world: CollisionWorld, q0: NDArray, goal: NDArray, s: PlannerSettings,
+def _vias_from(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
+               goal: NDArray, tool: str, s: PlannerSettings, left_contact: bool
+               ) -> list[NDArray]:
+    """`_transfer_vias`, where a refusal after leaving a contact is `no_clear_path`: the
+    arm, still at the contact, has no checked way anywhere from there."""
+    try:
+        return _transfer_vias(kinematics, world, start, goal, tool, s)
+    except PlanningFailed as exc:
+        if not left_contact:
+            raise
+        raise PlanningFailed(NO_CLEAR_PATH, f"{exc} after leaving the contact") from exc
+
+
+def _escape_contact(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
                     kinematics: ArmKinematics | None = None) -> tuple[NDArray, list[NDArray]]:
     """(where planning starts, waypoints to get there) when the tool starts in contact.
 
     After a press or a push the tool touches (or nearly touches) the object or the table,
-    so every path from there "collides". Leaving is allowed while only the tool links
-    touch: along the straight joint path to the goal, else straight up in Cartesian space
-    (a push leaves the tool low beside an object, where the joint path sweeps it along the
-    table). Planning proper starts at the first configuration free with margin.
+    so every path from there "collides". The tool leaves the way it came in: a straight
+    Cartesian retract along its own axis, else straight up (a tool that came in sideways
+    under an overhang). Only the tool links may touch on the way, and only until the first
+    configuration that is free with margin, where planning proper starts. A joint path that
+    drags the touching tool towards the goal is never taken: it sweeps the tool across
+    whatever it touches.
     """
     if not world.in_collision(q0, margin=s.margin_m):
         return q0, []
     if world.in_collision(q0, allowed=TOOL_LINKS):
-        raise PlanningFailed("collision", "the current configuration is in collision")
-    for path in _escape_paths(world, q0, goal, s, kinematics):
+        raise PlanningFailed(NO_CLEAR_PATH, "the arm (not only its tool) is in contact: it "
+                             "stays where it is")
+    if kinematics is None:
+        raise PlanningFailed(NO_CLEAR_PATH, "the tool is in contact and no kinematics was "
+                             "given to retract it")
+    for path in _escape_paths(q0, s, kinematics):
         free = ~world.in_collision_batch(path, margin=s.margin_m)
         tool_only = ~world.in_collision_batch(path, allowed=TOOL_LINKS)
         first = int(np.argmax(free)) if free.any() else len(path)
         if first < len(path) and tool_only[:first].all():
             return path[first], list(path[1 : first + 1])
-    raise PlanningFailed("collision", "no way out of the contact")
+    raise PlanningFailed(NO_CLEAR_PATH, "no way out of the contact: neither retracting the "
+                         f"tool {RETRACT_M * 100:.0f} cm along its axis nor lifting it "
+                         f"{ESCAPE_LIFT_M * 100:.0f} cm gets it clear")
 
 
-def _escape_paths(world: CollisionWorld, q0: NDArray, goal: NDArray, s: PlannerSettings,
-                  kinematics: ArmKinematics | None) -> list[NDArray]:
-    paths = [world.interpolate(q0, goal, s.max_step_rad)]
-    if kinematics is not None:
-        pose = kinematics.link_transforms_numpy(q0)[kinematics.frame_index[LIFT_FRAME], 0].copy()
-        pose[2, 3] += ESCAPE_LIFT_M
-        lift = DifferentialIK(kinematics, LIFT_FRAME).cartesian_path(q0, pose, s.act_steps)
-        paths.append(np.concatenate([q0[None], lift]))
-    return paths
+def _escape_paths(q0: NDArray, s: PlannerSettings, kinematics: ArmKinematics
+                  ) -> list[NDArray]:
+    """Straight tool motions out of a contact: back along the tool axis, then up."""
+    hand = kinematics.link_transforms_numpy(q0)[kinematics.frame_index[LIFT_FRAME], 0]
+    back = hand.copy()
+    back[:3, 3] -= RETRACT_M * hand[:3, 2]  # every tool frame's +z is the tool axis
+    up = hand.copy()
+    up[2, 3] += ESCAPE_LIFT_M
+    ik = DifferentialIK(kinematics, LIFT_FRAME)
+    return [np.concatenate([q0[None], ik.cartesian_path(q0, pose, s.act_steps)])
+            for pose in (back, up)]
 
 
 def _solve(kinematics: ArmKinematics, pose: NDArray, seed: NDArray, tool: str

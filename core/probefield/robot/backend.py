@@ -8,7 +8,7 @@ joint state. Planning and collision checking live in the core above it.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from numpy.typing import NDArray
 
@@ -120,3 +120,23 @@ class TransferChecker(Protocol):
     def check_transfer(self, goal: NDArray, start: NDArray | None = None) -> None:
         """Raise `MotionFailed` if the arm would refuse the motion to `goal`."""
         ...
+
+
+@runtime_checkable
+class ContactMonitor(Protocol):
+    """A backend that logs every contact of the arm during transfers (the simulator; a
+    real arm only knows the ones its reflexes stopped). Optional: the run's `contacts`
+    and `motions` in `metrics.json` come from it."""
+
+    #: Joint motions executed so far, checked by the planner or not.
+    joint_motions: int
+
+    def transfer_contacts(self) -> list[Any]:
+        """Contacts since the last call, each with `as_dict()` (robot link, other body,
+        peak force, time)."""
+        ...
+
+
+def contact_monitor_of(backend: RobotBackend) -> ContactMonitor | None:
+    """The backend's contact log, or None for a backend without one."""
+    return backend if isinstance(backend, ContactMonitor) else None

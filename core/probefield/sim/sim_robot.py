@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from probefield.camera.rgbd import RGBDFrame
 from probefield.sim.arm_controller import joint_trajectory
 from probefield.sim.camera import SimCamera
+from probefield.sim.contact_monitor import TransferContact, TransferContactMonitor
 from probefield.sim.contact_wrench import WrenchEstimator
 from probefield.sim.ground_truth import all_support_loads, ground_truth_images
 from probefield.sim.object_bodies import HIDDEN_GROUP
@@ -57,6 +58,9 @@ class SimRobot:
         self._cameras: dict[str, SimCamera] = {}
         self._hold = self.controller.q(self.data)
         self.steps = 0
+        self.contacts = TransferContactMonitor(world)
+        #: Joint motions this backend executed; the planner counts those it checked.
+        self.joint_motions = 0
 
     # -- state --------------------------------------------------------------------------
 
@@ -148,22 +152,31 @@ class SimRobot:
         q_ref, dq_ref, ddq_ref = joint_trajectory(
             self.controller.q(self.data), goal, self.velocity_limits, speed_scale, TIMESTEP
         )
+        self.joint_motions += 1
         about = self.data.xpos[self._body("poke_tip")]
-        for i in range(len(q_ref)):
-            self.controller.joint_step(self.data, q_ref[i], dq_ref[i], ddq_ref[i])
-            self._step()
-            if i % 10 == 0:
-                force = np.linalg.norm(self.wrench.exact(self.data, about)[:3])
-                if force > TRANSFER_FORCE_LIMIT_N:
-                    touching = self._robot_contacts()
-                    self._hold = self.controller.q(self.data)
-                    self.hold(0.1)
-                    raise MotionFailed(
-                        f"transfer motion stopped by a {force:.1f} N contact ({touching})",
-                        reason="collision",
-                    )
+        try:
+            for i in range(len(q_ref)):
+                self.controller.joint_step(self.data, q_ref[i], dq_ref[i], ddq_ref[i])
+                self._step()
+                self.contacts.step(self.data)
+                if i % 10 == 0:
+                    force = np.linalg.norm(self.wrench.exact(self.data, about)[:3])
+                    if force > TRANSFER_FORCE_LIMIT_N:
+                        touching = self._robot_contacts()
+                        self._hold = self.controller.q(self.data)
+                        self.hold(0.1)
+                        raise MotionFailed(
+                            f"transfer motion stopped by a {force:.1f} N contact ({touching})",
+                            reason="collision",
+                        )
+        finally:
+            self.contacts.end_transfer()
         self._hold = goal
         self.hold(0.15)
+
+    def transfer_contacts(self) -> list[TransferContact]:
+        """Contacts of the arm during transfers since the last call (the safety log)."""
+        return self.contacts.drain()
 
     def _robot_contacts(self) -> str:
         """'robot body - other body' pairs in contact now, for error messages."""
@@ -235,6 +248,8 @@ class SimRobot:
             t[i] = self.data.time - start_time
             actual[i], commanded[i] = self.data.xpos[body], x_ref
             wrench[i] = self.wrench.read(self.data, self.data.xpos[body])
+            if i % STOP_POLL_STEPS == 0:
+                self.contacts.acting(self.data)
             if np.linalg.norm(wrench[i, :3]) >= move.max_force:
                 stop, used = "force_limit", i + 1
                 break

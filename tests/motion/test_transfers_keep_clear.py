@@ -1,0 +1,122 @@
+"""Transfers keep clear: a thin obstacle cannot be stepped over, a tool in contact leaves the
+way it came in, and when there is no checked way the planner refuses instead of moving."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from probefield.motion.collision_world import CollisionWorld
+from probefield.motion.kinematics import ArmKinematics
+from probefield.motion.planner import (
+    NO_CLEAR_PATH,
+    RETRACT_M,
+    PlanningFailed,
+    plan_joint_path,
+    plan_transfer,
+)
+from probefield.robot_model.franka_parameters import READY_Q
+from probefield_sdk import Pose
+
+DOWN = np.array([0.0, 0.0, -1.0])
+READY = np.array(READY_Q)
+
+
+@pytest.fixture(scope="module")
+def kinematics() -> ArmKinematics:
+    return ArmKinematics()
+
+
+def tip(kinematics: ArmKinematics, q: np.ndarray) -> np.ndarray:
+    return kinematics.link_transforms_numpy(q)[kinematics.frame_index["poke_tip"], 0]
+
+
+def solve(kinematics: ArmKinematics, position, seed=READY) -> np.ndarray:
+    torch.manual_seed(0)
+    pose = Pose.approaching(np.asarray(position, float), DOWN).matrix
+    q, ok = kinematics.solve_ik(pose[None], seeds=torch.as_tensor(seed), tool="poke_tip")
+    assert bool(ok[0])
+    return q[0].double().numpy()
+
+
+def test_a_thin_sheet_between_two_coarse_steps_is_still_seen(kinematics) -> None:
+    """The tip sweeps 30 cm sideways; a 2 mm sheet across its way falls between two of
+    the 0.05 rad joint steps but not between two swept ones."""
+    world = CollisionWorld(kinematics, table=None)
+    a = solve(kinematics, [0.45, -0.15, 0.2])
+    b = solve(kinematics, [0.45, 0.15, 0.2], seed=a)
+    coarse = world.interpolate(a, b, 0.05)
+    crossing = tip(kinematics, coarse[0])[1, 3], tip(kinematics, coarse[1])[1, 3]
+    y = float(np.mean(crossing))  # halfway between the first two coarse waypoints
+    sheet = trimesh.creation.box((0.04, 0.002, 0.01))  # a patch across the tip's way only
+    sheet.apply_translation((*tip(kinematics, coarse[0])[:1, 3], y, 0.2))
+    world.add_mesh("sheet", sheet)
+    assert not world.in_collision_batch(coarse).any(), "the sheet must fall between steps"
+    assert world.path_collides(a, b, margin=0.0)
+    swept = world.swept(a, b, margin=0.0)
+    step = np.linalg.norm(np.diff([tip(kinematics, q)[:3, 3] for q in swept], axis=0), axis=1)
+    assert step.max() <= 0.004 + 1e-4  # never more than the rod's radius per step
+
+
+def test_a_pressed_tool_backs_off_along_its_axis_before_it_travels(kinematics) -> None:
+    world = CollisionWorld(kinematics)  # the table top is at z = 0
+    pressed = solve(kinematics, [0.5, 0.0, 0.006])  # the tip sphere touches the table
+    assert world.in_collision(pressed, margin=0.01)
+    goal = Pose.approaching([0.35, 0.2, 0.25], DOWN)
+    path = plan_transfer(kinematics, world, pressed, goal, "poke_tip")
+    start = tip(kinematics, pressed)[:3, 3]
+    retract = [tip(kinematics, q)[:3, 3] for q in path[:-1]]
+    assert retract, "leaving a contact begins with the retract"
+    # straight back up the tool axis (here: up), no sideways drag along the table
+    sideways = np.abs(np.asarray(retract)[:, :2] - start[:2]).max()
+    assert sideways < 0.003 and retract[0][2] > start[2]
+    assert retract[-1][2] - start[2] <= RETRACT_M + 1e-3
+
+
+def test_no_way_out_of_a_contact_is_a_refusal_not_a_blind_move(kinematics) -> None:
+    """The tip pressed on the table inside a tall upturned cup: neither the retract nor the
+    lift gets the tool clear, and dragging it sideways through the cup is not an option."""
+    world = CollisionWorld(kinematics)
+    pressed = solve(kinematics, [0.5, 0.0, 0.006])
+    cup = trimesh.creation.box((0.06, 0.06, 0.1))
+    cup.apply_translation((0.5, 0.0, 0.05))
+    world.add_mesh("cup", cup)
+    tools = {"poke_tip", "spectrometer", "thermometer", "wrist_camera"}
+    assert world.in_collision(pressed) and not world.in_collision(pressed, allowed=tools)
+    with pytest.raises(PlanningFailed) as refused:
+        plan_joint_path(kinematics, world, pressed, READY)
+    assert refused.value.reason == NO_CLEAR_PATH
+
+
+def test_an_arm_link_in_contact_is_not_dragged_out(kinematics) -> None:
+    world = CollisionWorld(kinematics)
+    q = solve(kinematics, [0.5, 0.0, 0.25])
+    elbow = kinematics.link_transforms_numpy(q)[kinematics.frame_index["link4"], 0][:3, 3]
+    block = trimesh.creation.box((0.1, 0.1, 0.1))
+    block.apply_translation(elbow)
+    world.add_mesh("block", block)
+    assert world.in_collision(q)
+    with pytest.raises(PlanningFailed) as refused:  # whatever the goal
+        plan_joint_path(kinematics, world, q, READY)
+    assert refused.value.reason == NO_CLEAR_PATH
+
+
+def test_the_retract_follows_the_tool_axis_when_it_is_not_vertical(kinematics) -> None:
+    """A push leaves the tool beside an object, pointing sideways: it backs off sideways."""
+    world = CollisionWorld(kinematics)
+    side = np.array([0.0, 1.0, 0.0])
+    torch.manual_seed(0)
+    pose = Pose.approaching(np.array([0.5, 0.0, 0.05]), side).matrix
+    q, ok = kinematics.solve_ik(pose[None], seeds=torch.as_tensor(READY), tool="poke_tip")
+    assert bool(ok[0])
+    q = q[0].double().numpy()
+    wall = trimesh.creation.box((0.2, 0.02, 0.2))
+    wall.apply_translation((0.5, 0.0 + 0.008 + 0.01 - 0.002, 0.1))  # the tip sphere touches
+    world.add_mesh("object", wall)
+    assert world.in_collision(q, margin=0.01)
+    path = plan_transfer(kinematics, world, q, Pose.approaching([0.4, -0.2, 0.3], DOWN),
+                         "poke_tip")
+    first = tip(kinematics, path[0])[:3, 3] - tip(kinematics, q)[:3, 3]
+    assert first[1] < 0 and abs(first[1]) > 3 * abs(first[2])  # away from the wall
