@@ -108,12 +108,12 @@ def test_the_retract_follows_the_tool_axis_when_it_is_not_vertical(kinematics) -
     world = CollisionWorld(kinematics)
     side = np.array([0.0, 1.0, 0.0])
     torch.manual_seed(0)
-    pose = Pose.approaching(np.array([0.5, 0.0, 0.05]), side).matrix
+    pose = Pose.approaching(np.array([0.5, 0.0, 0.15]), side).matrix
     q, ok = kinematics.solve_ik(pose[None], seeds=torch.as_tensor(READY), tool="poke_tip")
     assert bool(ok[0])
     q = q[0].double().numpy()
     wall = trimesh.creation.box((0.2, 0.02, 0.2))
-    wall.apply_translation((0.5, 0.0 + 0.008 + 0.01 - 0.002, 0.1))  # the tip sphere touches
+    wall.apply_translation((0.5, 0.016, 0.1))  # the tip sphere touches its face
     world.add_mesh("object", wall)
     assert world.in_collision(q, margin=0.01)
     path = plan_transfer(kinematics, world, q, Pose.approaching([0.4, -0.2, 0.3], DOWN),
