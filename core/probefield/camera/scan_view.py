@@ -23,6 +23,9 @@ class ScanView:
     frame: RGBDFrame
     keyframe: int
     truth: dict[str, NDArray] | None = None
+    #: Fraction of the capture that saw the arm itself (removed by the self-filter): a
+    #: view mostly of the arm is a poor one to choose targets in and to score on.
+    robot_fraction: float = 0.0
 
     def step(self, width: int) -> int:
         """The pixel stride that brings the capture to about `width` columns."""

@@ -49,7 +49,7 @@ from probefield.field.trainer import FieldTrainer
 from probefield.maps.table_model import TableModel
 from probefield.maps.view_maps import ViewMaps
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.motion.planner import TransferCheck
+from probefield.motion.planner import NO_CLEAR_PATH, TransferCheck
 from probefield.record.interaction import Interaction, RecordedLabel
 from probefield.record.run_record import RunRecord
 from probefield.robot.backend import RobotBackend, contact_monitor_of, simulator_of
@@ -286,14 +286,21 @@ class Experimenter:
         surface = measured_point(view.frame, *native)
         label = outcome.label
         failure = outcome.failure
+        reason = None if failure is None else failure[0]
+        message = None if failure is None else failure[1]
+        if self.state.status == "stuck":
+            # the reading is kept (a label stays a label, `success` as it was); the reason
+            # says why the run could not go on after it
+            reason = NO_CLEAR_PATH
+            message = (f"{message}; then " if message else "") + (
+                f"no checked path back to the view: {self.state.stuck}")
         return Interaction(
             index=index + 1, mode=mode.id, property=mode.head.name, view=selection.view,
             keyframe=view.keyframe, pixel=selection.pixel, pixel_native=native,
             point=selection.point, normal=selection.normal, surface_point=surface,
             score=selection.score, candidates=selection.candidates,
             rejected=selection.rejected, success=failure is None,
-            reason=None if failure is None else failure[0],
-            message=None if failure is None else failure[1], traceback=outcome.traceback,
+            reason=reason, message=message, traceback=outcome.traceback,
             label=None if label is None or failure is not None else RecordedLabel(
                 value=label.value, name=label_name(mode.parts, label.value),
                 confidence=label.confidence, detail=label.detail),

@@ -32,6 +32,11 @@ class ScanFailed(RuntimeError):
 
 def self_filtered(robot: PlannedRobot, frame: RGBDFrame) -> RGBDFrame:
     """The frame with depth removed where it sees the arm itself (robot self-filter)."""
+    return _self_filter(robot, frame)[0]
+
+
+def _self_filter(robot: PlannedRobot, frame: RGBDFrame) -> tuple[RGBDFrame, float]:
+    """(the filtered frame, the fraction of its pixels that saw the arm)."""
     k = frame.intrinsics
     points = back_project(frame.depth, frame.pose, (k.fx, k.fy, k.cx, k.cy))
     on_robot = (frame.depth > 0) & robot.world.robot_points(points,
@@ -40,7 +45,7 @@ def self_filtered(robot: PlannedRobot, frame: RGBDFrame) -> RGBDFrame:
         log.debug("self-filter: %d robot pixels removed", int(on_robot.sum()))
         frame = dataclasses.replace(frame, depth=np.where(on_robot, 0.0, frame.depth).astype(
             frame.depth.dtype))
-    return frame
+    return frame, float(on_robot.mean())
 
 
 def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer,
@@ -48,13 +53,13 @@ def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer,
     """Move to `q`, capture, add the frame as a keyframe; with a `simulator`, the truth of
     the capture too."""
     robot.move_joints(q)
-    frame = self_filtered(robot, robot.backend.capture())
+    frame, robot_fraction = _self_filter(robot, robot.backend.capture())
     k = frame.intrinsics
     kf = trainer.add_frame(frame.rgb, frame.depth, frame.pose, (k.fx, k.fy, k.cx, k.cy),
                            force_keyframe=True)
     assert kf is not None
     truth = simulator.ground_truth(frame) if simulator is not None else None
-    return ScanView(np.asarray(q, float).copy(), frame, kf.index, truth)
+    return ScanView(np.asarray(q, float).copy(), frame, kf.index, truth, robot_fraction)
 
 
 def planning_models(backend: Any, scene: Scene) -> tuple[ArmKinematics, CollisionWorld]:
@@ -73,19 +78,35 @@ def scan_goals(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene, n
                            height=height_m, seed=seed))
 
 
-def scan(robot: PlannedRobot, trainer: FieldTrainer, scene: Scene, n_views: int,
-         radius_m: float, height_m: float, seed: int,
+def scan(robot: PlannedRobot, trainer: FieldTrainer, goals: list[np.ndarray],
          simulator: SimulatorFacilities | None = None) -> list[ScanView]:
-    joint_views = scan_goals(robot.kinematics, robot.world, scene, n_views, radius_m,
-                             height_m, seed)
+    """Capture the views at joint `goals` (`scan_goals`), in order; one that cannot be
+    reached is skipped."""
     views = []
-    for q in joint_views:
+    for q in goals:
         try:
             views.append(capture_view(robot, q, trainer, simulator))
         except MotionFailed as exc:  # a view that cannot be reached is skipped, not fatal
             log.warning("scan view skipped: %s", exc)
     if not views:
-        raise ScanFailed(f"none of the {n_views} scan views could be reached and captured; "
-                         "check the scene's table centre and the scan radius/height")
+        raise ScanFailed(f"none of the {len(goals)} scan views could be reached and "
+                         "captured; check the scene's table centre and the scan "
+                         "radius/height")
     log.info("scan: %d keyframes", len(views))
     return views
+
+
+def interaction_view_first(views: list[ScanView], first_q: np.ndarray | None
+                           ) -> list[ScanView]:
+    """The views with the interaction view first: the one at `first_q` (the first scan's
+    interaction view: a re-scan then sees, and scores, what the first scan did), else the
+    view that sees least of the arm and most of the scene."""
+    if first_q is not None:
+        for i, view in enumerate(views):
+            if np.allclose(view.q, first_q, atol=1e-6):
+                return [view, *views[:i], *views[i + 1:]]
+        log.warning("the first interaction view cannot be reached now; choosing targets "
+                    "in (and scoring) the scan view that sees least of the arm")
+    best = min(range(len(views)), key=lambda i: (round(views[i].robot_fraction, 2),
+                                                 -float((views[i].frame.depth > 0).mean())))
+    return [views[best], *views[:best], *views[best + 1:]]

@@ -17,7 +17,7 @@ from probefield.experiment.disturbance import DisturbanceDetector, depth_disagre
 from probefield.experiment.label_placement import label_table
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.run_state import RunState
-from probefield.experiment.scan import scan
+from probefield.experiment.scan import interaction_view_first, scan, scan_goals
 from probefield.experiment.training_budget import TrainingBudget
 from probefield.feasibility.mask import QueryMask
 from probefield.field.geometry import extract_mesh
@@ -44,14 +44,25 @@ class Survey:
         self.simulator = simulator
         self.budget, self.world, self.modes = budget, world, list(modes)
         self.disturbance, self.on_phase = disturbance, on_phase
+        #: The first scan's joint goals and interaction view: a re-scan (after a
+        #: disturbance) visits the same poses, so it sees and scores what the first did.
+        self.goals: list[Any] | None = None
+        self.first_view: Any = None
 
     def scan_and_fit(self, state: RunState, refit_s: float | None = None) -> None:
         """Scan, label the table, train (`refit_s` when the weights are already trained)."""
         c = self.config
         self.on_phase("scanning")
         with state.timed("scan"):
-            state.views = scan(self.robot, self.trainer, self.scene, c.scan.views,
-                               c.scan.radius_m, c.scan.height_m, c.seed, self.simulator)
+            if self.goals is None:  # the ring of the first scan; a re-scan visits it again
+                self.goals = scan_goals(self.robot.kinematics, self.robot.world, self.scene,
+                                        c.scan.views, c.scan.radius_m, c.scan.height_m,
+                                        c.seed)
+            views = scan(self.robot, self.trainer, self.goals, self.simulator)
+            state.views = (views if self.first_view is None
+                           else interaction_view_first(views, self.first_view))
+            if self.first_view is None:
+                self.first_view = state.views[0].q
             state.table = TableModel.fit([v.frame for v in state.views],
                                          self.scene.table.height)
             for mode in self.modes:

@@ -85,8 +85,11 @@ class Interaction(BaseModel):
     rejected: dict[str, int] = Field(default_factory=dict, description="Pixels refused, per "
                                      "feasibility rule.")
     success: bool
-    reason: str | None = Field(None, description="Why it failed (`no_ik`, `collision`, ...).")
-    message: str | None = Field(None, description="The failure's message.")
+    reason: str | None = Field(None, description="Why it failed (`no_ik`, `collision`, ...); "
+                               "`no_clear_path` also on a success: the arm found no checked "
+                               "way back after it and the run stopped `stuck` (the label "
+                               "is kept).")
+    message: str | None = Field(None, description="The failure's (or the stop's) message.")
     traceback: str | None = Field(None, description="Where a part of the mode raised "
                                   "(reason `primitive_error` or `converter_error`).")
     label: RecordedLabel | None = None

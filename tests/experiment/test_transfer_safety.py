@@ -1,0 +1,72 @@
+"""A run never moves the arm blind: with no checked way back it stops as `stuck`, keeps the
+reading, and goes on from the record once the way is clear; the simulator's contact log
+and the motion count land in metrics.json."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+from small_runs import small_run
+
+from probefield.experiment.session import RunSession
+from probefield.record.run_record import RunRecord
+
+
+def _slab() -> trimesh.Trimesh:
+    """A shelf through the arm's shoulder height: no configuration the arm can be in clears
+    it, so nothing can be planned once it is there."""
+    slab = trimesh.creation.box((3.0, 3.0, 0.02))
+    slab.apply_translation((0.5, 0.0, 0.29))
+    return slab
+
+
+def test_no_checked_way_back_stops_the_run_as_stuck_and_resume_goes_on(tmp_path, monkeypatch):
+    from probefield_poke.primitive import PokePrimitive
+
+    original = PokePrimitive.execute
+    where: list[np.ndarray] = []
+
+    def then_blocked(self, robot, target, sensor):
+        trace = original(self, robot, target, sensor)
+        robot.world.add_mesh("shelf", _slab())  # appears while the arm is at the object
+        where.append(robot.backend.joint_positions().copy())
+        return trace
+
+    backends = []
+    keep = RunSession._backend
+    monkeypatch.setattr(RunSession, "_backend",
+                        lambda self, loaded, registry: backends.append(
+                            keep(self, loaded, registry)) or backends[-1])
+    with monkeypatch.context() as patch:
+        patch.setattr(PokePrimitive, "execute", then_blocked)
+        metrics, _ = small_run(tmp_path / "run", interactions=2)
+    assert metrics["status"] == "stuck"
+    assert "no_clear_path" in metrics["stuck"] or "contact" in metrics["stuck"]
+    entries = RunRecord.open(tmp_path / "run").interactions()
+    assert len(entries) == 1
+    stuck = entries[0]
+    assert stuck.reason == "no_clear_path" and "no checked path back" in stuck.message
+    assert stuck.success and stuck.label is not None  # the reading is not lost
+    # the arm stayed where the shelf caught it: nothing moved it unchecked
+    np.testing.assert_allclose(backends[0].joint_positions(), where[0], atol=0.02)
+    assert metrics["motions"]["unplanned"] == 0
+
+    resumed = RunSession.prepare(resume=tmp_path / "run").run()
+    assert resumed["status"] == "finished"
+    after = RunRecord.open(tmp_path / "run").interactions()
+    assert [e.index for e in after] == [1, 2]
+    assert resumed["motions"]["unplanned"] == 0
+    assert resumed["motions"]["executed"] > metrics["motions"]["executed"]
+
+
+@pytest.mark.parametrize("field", ["contacts", "motions"])
+def test_a_simulated_run_reports_its_transfer_contacts_and_motions(small_record, field):
+    metrics, _ = small_record
+    assert field in metrics
+    if field == "contacts":
+        assert metrics["contacts"]["over_5n"] == 0
+        assert metrics["contacts"]["count"] == len(metrics["contacts"]["events"])
+    else:
+        motions = metrics["motions"]
+        assert motions["executed"] > 0 and motions["unplanned"] == 0
