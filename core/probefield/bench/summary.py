@@ -75,6 +75,12 @@ def _row(scene: str, strategy: str, runs: list[tuple[Cell, Mapping[str, Any]]], 
                                        for _, m in runs])
     row["interactions"], _ = _mean_std([m.get("interactions") for _, m in runs])
     row["wall_s"], _ = _mean_std([m.get("wall_s") for _, m in runs])
+    # transfer safety per run (a backend with a contact log only): knocks of 5 N or more,
+    # and `collision` failures (a planned transfer the backend stopped on contact)
+    row["contacts"], _ = _mean_std([(m.get("contacts") or {}).get("over_5n")
+                                    for _, m in runs if "contacts" in m])
+    row["collisions"], _ = _mean_std([(m.get("failures") or {}).get("collision", 0)
+                                      for _, m in runs])
     return row
 
 
@@ -90,8 +96,9 @@ def _fmt(value: float | None, std: float | None = None, digits: int = 3) -> str:
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
     lines = ["| scene | mode | strategy | seeds | metric | final | @10 | @20 | NoI@0.9 "
-             "| false conf. | held-out | interactions | wall s |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| false conf. | held-out | interactions | knocks/run | collisions/run | wall s |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
+             "| --- | --- |"]
     for r in rows:
         noi = (f"{r['noi']:.1f} ({r['noi_reached']}/{r['seeds']})" if r["noi"] is not None
                else f"- (0/{r['seeds']})")
@@ -100,6 +107,7 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
             f"{_fmt(r['final'], r['final_std'])} | {_fmt(r['at_10'], r['at_10_std'])} | "
             f"{_fmt(r['at_20'], r['at_20_std'])} | {noi} | {_fmt(r['false_confidence'])} | "
             f"{_fmt(r['heldout'])} | {_fmt(r['interactions'], digits=1)} | "
+            f"{_fmt(r.get('contacts'), digits=1)} | {_fmt(r.get('collisions'), digits=1)} | "
             f"{_fmt(r['wall_s'], digits=0)} |")
     return "\n".join(lines)
 
