@@ -162,8 +162,12 @@ def montage(final_strip: NDArray, thumbnails: Sequence[NDArray], per_row: int = 
     """The final strip over a grid of the prediction after each interaction."""
     if not thumbnails:
         return final_strip
-    rows = [list(thumbnails[i : i + per_row]) for i in range(0, len(thumbnails), per_row)]
-    rows[-1] += [np.zeros_like(thumbnails[0])] * (per_row - len(rows[-1]))
+    # the heads of a run with several modes have legends of their own heights
+    h = max(t.shape[0] for t in thumbnails)
+    w = max(t.shape[1] for t in thumbnails)
+    cells = [np.pad(t, ((0, h - t.shape[0]), (0, w - t.shape[1]), (0, 0))) for t in thumbnails]
+    rows = [cells[i : i + per_row] for i in range(0, len(cells), per_row)]
+    rows[-1] += [np.zeros_like(cells[0])] * (per_row - len(rows[-1]))
     grid = np.concatenate([np.concatenate(r, axis=1) for r in rows], axis=0)
     width = max(grid.shape[1], final_strip.shape[1])
 
