@@ -160,7 +160,10 @@ class Experimenter:
             state.status = "error"
             log.exception("the run failed; the record holds every finished interaction")
             self.trainer.stop_background()
-            self.book.write_metrics(state)
+            try:
+                self.book.write_metrics(state)
+            except OSError as exc:  # a full disk: the error that stopped the run comes first
+                log.error("metrics.json not updated: %s", exc)
             raise
         finally:
             self.trainer.stop_background()

@@ -16,6 +16,7 @@ shows), and a lost connection ends the run with its record closed and resumable
 from __future__ import annotations
 
 import contextlib
+import errno
 import logging
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -37,7 +38,7 @@ from probefield.experiment.run_config import (
     load_run_config,
 )
 from probefield.experiment.scan_plan import MotionPlan, plan_scan
-from probefield.record.run_record import RunRecord, atomic_write
+from probefield.record.run_record import STORAGE_ERRNOS, RunRecord, atomic_write
 from probefield.robot.backend import RobotUnavailable
 from probefield.scenes.loading import LoadedScene
 from probefield.scenes.schema import Scene
@@ -61,12 +62,15 @@ class RunStopped(RuntimeError):
 
 
 @contextlib.contextmanager
-def _no_traceback_for(kind: type[BaseException]) -> Iterator[None]:
-    """Log a `kind` error the loop reports as one line, not a traceback: a lost robot is an
-    operating condition with a clear message, not a bug to debug."""
+def _no_traceback_for(kind: type[BaseException],
+                      only: Callable[[BaseException], bool] = lambda exc: True
+                      ) -> Iterator[None]:
+    """Log a `kind` error the loop reports as one line, not a traceback: a lost robot or
+    a full disk is an operating condition with a clear message, not a bug to debug."""
 
     def strip(record: logging.LogRecord) -> bool:
-        if record.exc_info and isinstance(record.exc_info[1], kind):
+        if (record.exc_info and isinstance(record.exc_info[1], kind)
+                and only(record.exc_info[1])):
             record.exc_info, record.exc_text = None, None
         return True
 
@@ -102,7 +106,11 @@ class RunSession:
                                    "only --interactions, --device, --threads and --rerun may "
                                    f"change (given: {', '.join(what)})")
             config = load_run_config(record.config_path, **overrides)
-            atomic_write(record.config_path, dump_run_config(config).encode())
+            record.check_free_space(config.interactions)
+            try:
+                atomic_write(record.config_path, dump_run_config(config).encode())
+            except OSError as exc:
+                raise record.storage_error(exc, "cannot be written") from None
             return cls(config, record, resume=True)
         config = load_run_config(config_file, **overrides)
         # An unknown scene, mode or strategy (or a bad real.yaml) is refused before the
@@ -110,7 +118,7 @@ class RunSession:
         session = cls(config, None, resume=False)
         session._inputs()
         root = Path(out) if out is not None else default_out_dir(_named(config))
-        session.record = RunRecord.create(root, dump_run_config(config))
+        session.record = RunRecord.create(root, dump_run_config(config), config.interactions)
         return session
 
     def describe(self) -> str:
@@ -161,7 +169,9 @@ class RunSession:
             except (RunRefused, RunConfigError, ModeSettingsError) as exc:
                 raise SessionError(str(exc)) from None
             try:
-                with _no_traceback_for(RobotUnavailable):
+                root = self.record.root
+                with _no_traceback_for(RobotUnavailable), _no_traceback_for(
+                        OSError, lambda exc: _record_write_failed(exc, root)):
                     return experimenter.run(resume=self.resume)
             except RobotUnavailable as exc:
                 metrics = self.record.metrics() or {}
@@ -170,6 +180,17 @@ class RunSession:
                 raise RunStopped(f"{exc}; the run stopped, the record holds every finished "
                                  f"interaction: continue with 'probefield run --resume "
                                  f"{self.record.root}' once the robot is back") from None
+            except OSError as exc:
+                if not _record_write_failed(exc, self.record.root):
+                    raise
+                message = str(self.record.storage_error(exc, "could not be written"))
+                with contextlib.suppress(OSError):  # a full disk may refuse this too
+                    metrics = self.record.metrics() or {}
+                    self.record.write_metrics({**metrics, "status": "write_failed",
+                                               "error": message})
+                raise RunStopped(f"{message}; the run stopped, the record holds every "
+                                 "finished interaction: continue with 'probefield run "
+                                 f"--resume {self.record.root}' once it can be written") from None
         finally:
             backend.close()
 
@@ -258,6 +279,16 @@ def _check_mode(registry: Any, mode_id: str, settings: dict[str, Any] | None,
                            f"`properties: {{{prop}: ...}}` to the scene (docs/scenes.md) or "
                            "choose a mode of a property it has")
     return parts
+
+
+def _record_write_failed(exc: OSError, root: Path) -> bool:
+    """Whether `exc` is the record's disk refusing a write (full, read-only, no longer
+    ours), not a plugin's or the robot's I/O."""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EROFS):
+        return True
+    if exc.errno not in STORAGE_ERRNOS or not exc.filename:
+        return False
+    return Path(exc.filename).absolute().is_relative_to(root.absolute())
 
 
 def _named(config: RunConfig) -> RunConfig:

@@ -14,11 +14,11 @@ import numpy as np
 
 from probefield.evaluation.metrics import interactions_to
 from probefield.evaluation.scoring import truth_for_head
-from probefield.field.geometry import colour_mesh, save_mesh_ply
+from probefield.field.geometry import colour_mesh
 from probefield.field.heads import HeadSpec
 from probefield.maps.view_maps import ViewMaps
 from probefield.record import images
-from probefield.record.run_record import RunRecord
+from probefield.record.run_record import RunRecord, atomic_write
 from probefield.scenes.schema import Scene
 
 #: The plain (unprefixed) metrics of `metrics.json`: the first head's.
@@ -87,6 +87,8 @@ class ImageStrips:
 
 def write_meshes(record: RunRecord, mesh: Any, field_net: Any, heads: Iterable[str]) -> None:
     """`mesh.ply` in the field's colours and `mesh_HEAD.ply` per property."""
-    save_mesh_ply(colour_mesh(mesh, field_net), record.root / "mesh.ply")
+    # whole or not at all, as every file of the record (a full disk, a kill)
+    atomic_write(record.root / "mesh.ply", colour_mesh(mesh, field_net).export(file_type="ply"))
     for head in heads:
-        save_mesh_ply(colour_mesh(mesh, field_net, head), record.root / f"mesh_{head}.ply")
+        atomic_write(record.root / f"mesh_{head}.ply",
+                     colour_mesh(mesh, field_net, head).export(file_type="ply"))

@@ -10,10 +10,12 @@ labels and query history are rebuilt from it, the checkpoint only saves training
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import logging
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -33,8 +35,33 @@ IMAGES = "images"
 TRACES = "traces"
 
 
+#: Free space a record needs before a run starts: the checkpoint (written beside the old
+#: one), meshes and images, plus each interaction's strip and trace (about 0.2-0.7 MB at
+#: the built-in scenes' resolutions, rounded up). A run that would fill the disk mid-way is
+#: refused before the scan instead.
+BASE_BYTES = 32 * 2**20
+PER_INTERACTION_BYTES = 2**20
+
+#: What a full or read-only disk raises while the record is written.
+STORAGE_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES,
+                            errno.EPERM})
+
+
 class RecordError(RuntimeError):
-    """The output folder cannot be used (not empty, not a record, unreadable)."""
+    """The output folder cannot be used (not empty, not a record, unreadable, not
+    writable, too little free space)."""
+
+
+def needed_bytes(interactions: int) -> int:
+    """Free space a record of `interactions` interactions is asked to have."""
+    return BASE_BYTES + PER_INTERACTION_BYTES * max(interactions, 0)
+
+
+def _existing_parent(path: Path) -> Path:
+    path = path.absolute()
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    return path
 
 
 def atomic_write(path: Path, data: bytes) -> None:
@@ -52,6 +79,19 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
+def _remove_made(root: Path, existing: Path) -> None:
+    """Remove the empty folders `create` made below `existing`, and a temporary file."""
+    for leftover in root.glob(".*.tmp"):
+        leftover.unlink(missing_ok=True)
+    path = root
+    while path != existing and path.is_relative_to(existing):
+        try:
+            path.rmdir()
+        except OSError:
+            return
+        path = path.parent
+
+
 class RunRecord:
     """One run's folder: config, interactions, metrics, images, traces, mesh, checkpoint."""
 
@@ -59,15 +99,50 @@ class RunRecord:
         self.root = Path(root)
 
     @classmethod
-    def create(cls, root: str | Path, config_yaml: str) -> RunRecord:
-        """A new record; refuses a folder that already holds files (use --resume)."""
+    def create(cls, root: str | Path, config_yaml: str, interactions: int = 0) -> RunRecord:
+        """A new record; refuses a folder that already holds files (use --resume), one it
+        cannot write to and a disk without room for `interactions` (`needed_bytes`), so
+        the run stops before the scan and leaves nothing behind."""
         record = cls(root)
+        if record.root.exists() and not record.root.is_dir():
+            raise RecordError(f"output folder {record.root} is a file, not a folder; choose "
+                              "another --out")
         if record.root.exists() and any(record.root.iterdir()):
             raise RecordError(f"output folder {record.root} is not empty; choose another --out "
                               "or continue it with --resume")
-        record.root.mkdir(parents=True, exist_ok=True)
-        atomic_write(record.root / CONFIG, config_yaml.encode())
+        record.check_free_space(interactions)
+        made = _existing_parent(record.root)
+        try:
+            record.root.mkdir(parents=True, exist_ok=True)
+            atomic_write(record.root / CONFIG, config_yaml.encode())
+        except OSError as exc:
+            if record.root.exists() and record.root.absolute() != made:
+                _remove_made(record.root.absolute(), made)
+            raise record.storage_error(exc, "cannot be created") from None
         return record
+
+    def check_free_space(self, interactions: int) -> None:
+        """Refuse a disk without room for the record (`needed_bytes`)."""
+        where = _existing_parent(self.root)
+        free = shutil.disk_usage(where).free
+        need = needed_bytes(interactions)
+        if free < need:
+            raise RecordError(
+                f"output folder {self.root}: only {free / 2**20:.1f} MiB free on its disk, a "
+                f"record of {interactions} interactions needs about {need / 2**20:.0f} MiB; "
+                "free some space or choose another --out")
+
+    def storage_error(self, exc: OSError, doing: str) -> RecordError:
+        """The record's folder could not be written: what happened and what to do."""
+        what = exc.strerror or type(exc).__name__
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            todo = "free some space or choose another --out"
+        elif exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+            todo = "choose a folder you can write to with --out, or fix its permissions"
+        else:
+            todo = "check the folder and its disk, or choose another --out"
+        where = f" ({exc.filename})" if exc.filename else ""
+        return RecordError(f"output folder {self.root} {doing}: {what}{where}; {todo}")
 
     @classmethod
     def open(cls, root: str | Path) -> RunRecord:
@@ -84,11 +159,20 @@ class RunRecord:
     # -- interactions ---------------------------------------------------------------------
 
     def append_interaction(self, entry: Interaction) -> None:
-        line = entry.to_json_line()
-        with open(self.root / INTERACTIONS, "a", encoding="utf-8") as fh:
-            fh.write(line)
-            fh.flush()
-            os.fsync(fh.fileno())
+        """One whole line, or (a full disk) none: a part written is cut off again."""
+        line = memoryview(entry.to_json_line().encode())
+        fd = os.open(self.root / INTERACTIONS, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        try:
+            size = os.lseek(fd, 0, os.SEEK_END)
+            try:
+                while line:
+                    line = line[os.write(fd, line):]
+                os.fsync(fd)
+            except OSError:
+                os.ftruncate(fd, size)  # needs no space; a torn line would be dropped anyway
+                raise
+        finally:
+            os.close(fd)
 
     def interactions(self, repair: bool = False) -> list[Interaction]:
         """Finished interactions in order; a torn last line is dropped (and cut if `repair`)."""
