@@ -177,6 +177,7 @@ def test_a_disk_that_fills_mid_run_leaves_a_consistent_resumable_record(tmp_path
     stop = [line for line in err.splitlines() if line.startswith("probefield: error")]
     assert stop and f"{mount}/run" in stop[0] and "No space left on device" in stop[0], err
     assert "free some space" in stop[0] and "--resume" in stop[0]
+    assert "another --out" not in stop[0]  # a record goes on in its own folder
     assert "Traceback" not in err
 
     stopped = copy / "stopped"

@@ -80,19 +80,36 @@ def test_the_two_mode_record_reads_back_and_reports(two_modes):
     assert "rigidity" in page and "material" in page
 
 
-def test_the_paper_preset_runs_with_its_own_network(tmp_path):
-    out = tmp_path / "paper"
-    done = probefield("run", "--scene", "tiny-test", "--preset", "paper", "--interactions", "2",
-                      "--geometry-s", "4", "--train-s", "0.5", "--steps-per-second", "30",
-                      "--quiet", "--out", str(out))
+def paper_run(out: Path, *flags: str) -> dict:
+    done = probefield("run", "--scene", "tiny-test", "--preset", "paper", "--quiet", "--out",
+                      str(out), *flags, timeout=1200)
     assert done.returncode == 0, done.stderr
+    assert "Traceback" not in done.stderr
     metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["status"] == "finished" and metrics["preset"] == "paper"
-    assert metrics["interactions"] == 2 and metrics["miou"] is not None
-    assert "preset: paper" in (out / "config.yaml").read_text()
-    # the checkpoint holds the paper's 4 x 256 MLP, not the default preset's network
+    assert metrics["preset"] == "paper" and "preset: paper" in (out / "config.yaml").read_text()
+    # the checkpoint holds the paper's 4 x 256 MLP on 96 Fourier features, not the
+    # default preset's network
     weights = torch.load(out / "checkpoint.pt", map_location="cpu", weights_only=False)["field"]
     trunk = [tuple(t.shape) for k, t in weights.items() if k.startswith("trunk.")
              and k.endswith("weight")]
     assert len(trunk) == 4 and {shape[0] for shape in trunk} == {256}, trunk
     assert weights["encoding.projection"].shape[1] == 96
+    return metrics
+
+
+def test_the_paper_preset_builds_trains_and_records_its_network(tmp_path):
+    """A few steps only (a paper step is several times a default one on a CPU): the
+    preset reaches the field, the run closes its record and scores its map."""
+    metrics = paper_run(tmp_path / "paper", "--interactions", "1", "--geometry-s", "1",
+                        "--train-s", "0.2", "--steps-per-second", "10")
+    assert metrics["status"] in ("finished", "no_target")
+    assert metrics["miou"] is not None and metrics["curve"]
+
+
+@pytest.mark.slow
+def test_the_paper_preset_maps_and_interacts(tmp_path):
+    """Trained long enough to have a surface to act on: two interactions, both scored."""
+    metrics = paper_run(tmp_path / "paper", "--interactions", "2", "--geometry-s", "8",
+                        "--train-s", "1", "--steps-per-second", "30")
+    assert metrics["status"] == "finished" and metrics["interactions"] == 2
+    assert len(metrics["curve"]) == 3 and metrics["miou"] is not None

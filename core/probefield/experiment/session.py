@@ -106,11 +106,11 @@ class RunSession:
                                    "only --interactions, --device, --threads and --rerun may "
                                    f"change (given: {', '.join(what)})")
             config = load_run_config(record.config_path, **overrides)
-            record.check_free_space(config.interactions)
+            record.check_free_space(config.interactions, new=False)
             try:
                 atomic_write(record.config_path, dump_run_config(config).encode())
             except OSError as exc:
-                raise record.storage_error(exc, "cannot be written") from None
+                raise record.storage_error(exc, "cannot be written", new=False) from None
             return cls(config, record, resume=True)
         config = load_run_config(config_file, **overrides)
         # An unknown scene, mode or strategy (or a bad real.yaml) is refused before the
@@ -183,7 +183,7 @@ class RunSession:
             except OSError as exc:
                 if not _record_write_failed(exc, self.record.root):
                     raise
-                message = str(self.record.storage_error(exc, "could not be written"))
+                message = str(self.record.storage_error(exc, "could not be written", new=False))
                 with contextlib.suppress(OSError):  # a full disk may refuse this too
                     metrics = self.record.metrics() or {}
                     self.record.write_metrics({**metrics, "status": "write_failed",

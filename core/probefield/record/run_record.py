@@ -121,8 +121,9 @@ class RunRecord:
             raise record.storage_error(exc, "cannot be created") from None
         return record
 
-    def check_free_space(self, interactions: int) -> None:
-        """Refuse a disk without room for the record (`needed_bytes`)."""
+    def check_free_space(self, interactions: int, new: bool = True) -> None:
+        """Refuse a disk without room for the record (`needed_bytes`); `new`: the record
+        is not made yet, so another --out is a way out."""
         where = _existing_parent(self.root)
         free = shutil.disk_usage(where).free
         need = needed_bytes(interactions)
@@ -130,17 +131,20 @@ class RunRecord:
             raise RecordError(
                 f"output folder {self.root}: only {free / 2**20:.1f} MiB free on its disk, a "
                 f"record of {interactions} interactions needs about {need / 2**20:.0f} MiB; "
-                "free some space or choose another --out")
+                "free some space" + (" or choose another --out" if new else ""))
 
-    def storage_error(self, exc: OSError, doing: str) -> RecordError:
-        """The record's folder could not be written: what happened and what to do."""
+    def storage_error(self, exc: OSError, doing: str, new: bool = True) -> RecordError:
+        """The record's folder could not be written: what happened and what to do (`new`:
+        before the record exists, when another --out is a way out)."""
         what = exc.strerror or type(exc).__name__
         if exc.errno in (errno.ENOSPC, errno.EDQUOT):
-            todo = "free some space or choose another --out"
+            todo = "free some space" + (" or choose another --out" if new else "")
         elif exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
-            todo = "choose a folder you can write to with --out, or fix its permissions"
+            todo = ("choose a folder you can write to with --out, or fix its permissions"
+                    if new else "make it writable again")
         else:
-            todo = "check the folder and its disk, or choose another --out"
+            todo = "check the folder and its disk" + (", or choose another --out" if new
+                                                      else "")
         where = f" ({exc.filename})" if exc.filename else ""
         return RecordError(f"output folder {self.root} {doing}: {what}{where}; {todo}")
 
