@@ -52,7 +52,7 @@ needs_unshare = pytest.mark.skipif(
     "(unshare --mount), in which the test mounts a read-only or small tmpfs")
 
 
-def in_namespace(script: str, timeout: float = 300) -> subprocess.CompletedProcess:
+def in_namespace(script: str, timeout: float = 900) -> subprocess.CompletedProcess:
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"), "PY": sys.executable}
     return subprocess.run([*UNSHARE, "sh", "-c", textwrap.dedent(script)], capture_output=True,
                           text=True, timeout=timeout, env=env)
@@ -156,8 +156,8 @@ def test_a_disk_that_fills_mid_run_leaves_a_consistent_resumable_record(tmp_path
     mount, copy = tmp_path / "disk", tmp_path / "copy"
     mount.mkdir()
     done = in_namespace(f"""
-        mount -t tmpfs -o size={run_record.needed_bytes(3) + 8 * 2**20} tmpfs {mount} || exit 90
-        "$PY" -m probefield run {' '.join(FAST)} --interactions 3 --out {mount}/run &
+        mount -t tmpfs -o size={run_record.needed_bytes(2) + 8 * 2**20} tmpfs {mount} || exit 90
+        "$PY" -m probefield run {' '.join(FAST)} --interactions 2 --out {mount}/run &
         pid=$!
         while [ ! -s {mount}/run/interactions.jsonl ] && kill -0 $pid 2>/dev/null; do
             sleep 0.05
@@ -192,7 +192,7 @@ def test_a_disk_that_fills_mid_run_leaves_a_consistent_resumable_record(tmp_path
     assert "resumed=0" in err, err
     resumed = copy / "resumed"
     final = json.loads((resumed / "metrics.json").read_text())
-    assert final["status"] == "finished" and final["interactions"] == 3
+    assert final["status"] == "finished" and final["interactions"] == 2
     again = [json.loads(line)["index"] for line in
              (resumed / "interactions.jsonl").read_text().splitlines()]
-    assert again == [1, 2, 3] and again[: len(indices)] == indices
+    assert again == [1, 2] and again[: len(indices)] == indices

@@ -97,11 +97,21 @@ def paper_run(out: Path, *flags: str) -> dict:
     return metrics
 
 
+#: Renders of the paper's network cost most of a small run on a CPU: fewer, smaller ones.
+CHEAP_RENDERS = """\
+heldout: false
+scan: {views: 6, mesh_resolution: 32}
+selection: {width: 64, refine_iterations: 0}
+"""
+
+
 def test_the_paper_preset_builds_trains_and_records_its_network(tmp_path):
     """A few steps only (a paper step is several times a default one on a CPU): the
     preset reaches the field, the run closes its record and scores its map."""
-    metrics = paper_run(tmp_path / "paper", "--interactions", "1", "--geometry-s", "1",
-                        "--train-s", "0.2", "--steps-per-second", "10")
+    (tmp_path / "cheap.yaml").write_text(CHEAP_RENDERS)
+    metrics = paper_run(tmp_path / "paper", "--config", str(tmp_path / "cheap.yaml"),
+                        "--interactions", "1", "--geometry-s", "1", "--train-s", "0.2",
+                        "--steps-per-second", "10")
     assert metrics["status"] in ("finished", "no_target")
     assert metrics["miou"] is not None and metrics["curve"]
 
