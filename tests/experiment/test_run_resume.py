@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from probefield.record.run_record import RunRecord
@@ -99,3 +100,47 @@ def test_resume_refuses_to_change_what_the_record_was_made_with(tmp_path):
     assert "--scene" in refused.stderr or "scene" in refused.stderr
     not_a_record = resume(tmp_path / "elsewhere")
     assert not_a_record.returncode == 2 and "not a run record" in not_a_record.stderr
+
+
+class Died(BaseException):
+    """The process dying at this point (not an error the loop may catch and record)."""
+
+
+def test_a_death_in_the_record_write_leaves_no_line_without_its_files(tmp_path, monkeypatch):
+    """Interaction 2 dies while its image is written: the record must not hold its line
+    (a line whose image never came would stay a hole after --resume). The resume redoes
+    it, clears what the cut-off writes left, and the montage shows every interaction,
+    the first session's too."""
+    import cv2
+    from small_runs import small_run
+
+    from probefield.experiment.session import RunSession
+    from probefield.record.run_outputs import ImageStrips
+
+    out = tmp_path / "run"
+    write = ImageStrips.write
+
+    def dies_on_the_second(self, name, *args, **kwargs):
+        if name == "0002":
+            raise Died
+        return write(self, name, *args, **kwargs)
+
+    monkeypatch.setattr(ImageStrips, "write", dies_on_the_second)
+    with pytest.raises(Died):
+        small_run(out, interactions=2, **{"scan.geometry_s": 4.0})
+    assert [e.index for e in RunRecord.open(out).interactions()] == [1]
+    assert (out / "images" / "0001.png").exists()
+    monkeypatch.setattr(ImageStrips, "write", write)
+    (out / ".metrics.json.x1y2.tmp").write_text('{"status": "runn')  # a write cut off
+    (out / "images" / ".0002.png.z3.tmp").write_bytes(b"\x89PNG")
+
+    metrics = RunSession.prepare(resume=out).run()
+    assert metrics["status"] == "finished"
+    assert [e.index for e in RunRecord.open(out).interactions()] == [1, 2]
+    assert not list(out.rglob(".*.tmp"))
+    montage = cv2.imread(str(out / "montage.png"))
+    for i in (1, 2):
+        strip = cv2.imread(str(out / "images" / f"{i:04d}.png"))
+        h, w = strip.shape[0], strip.shape[1] // 5
+        prediction = strip[:, 2 * w : 3 * w]
+        assert np.array_equal(montage[h : 2 * h, (i - 1) * w : i * w], prediction), i

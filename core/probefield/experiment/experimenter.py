@@ -176,6 +176,7 @@ class Experimenter:
             if state.done(c.count_failed) >= c.interactions:
                 return
             mode = self.modes[index % len(self.modes)]
+            _step(index + 1, "selecting")
             selecting = time.perf_counter()
             with state.timed("select"):
                 maps = self.chooser.query_maps(state)
@@ -220,7 +221,9 @@ class Experimenter:
         view = view_maps.view
         target = InteractionTarget(selection.point, selection.normal, selection.pixel,
                                    view.keyframe)
+        _step(index + 1, "acting")
         outcome = act(mode, self.robot, target, self.budget)
+        _step(index + 1, "returning")
         timings = {"select_s": select_s, "act_s": outcome.act_s}
         t0 = time.perf_counter()
         self._return_to_view()
@@ -234,11 +237,13 @@ class Experimenter:
         if state.status == "running":  # the entry first: a re-scan replays it
             entry.disturbance = self.scene_update.look_again(state, mode, entry)
         timings["return_s"] += time.perf_counter() - t0
+        _step(index + 1, "training")
         timings["train_s"] += self.budget.train(train_s / 2 if changes else train_s)
         if state.mesh_stale:
             with state.timed("mesh"):
                 self.survey.update_mesh(state)
             state.mesh_stale = False
+        _step(index + 1, "recording")
         t0 = time.perf_counter()
         point = self._record(entry, outcome, timings, mode, view_maps, selection)
         timings["record_s"] = time.perf_counter() - t0
@@ -308,11 +313,14 @@ class Experimenter:
         state.curve.append(point)
         state.entries.append(entry)
         entry.timings = timings
-        self.record.append_interaction(entry)
+        # the line is the commit: what it refers to (trace, images) is on disk before it, so
+        # a kill leaves no recorded interaction without its files (a resume redoes one whose
+        # files are there but whose line is not, and overwrites them)
         if self.config.images:
             self.book.write_images(state, entry.index, mode, view_maps, selection.pixel,
                                    rendered=rendered if rendered is not None
                                    and rendered.view is view_maps.view else None)
+        self.record.append_interaction(entry)
         self.book.save_checkpoint(state)
         self.book.write_metrics(state)
         return point
@@ -326,6 +334,12 @@ class Experimenter:
             {k: v for k, v in point.items() if k != "interactions"},
             mean_uncertainty(view_maps, mode.head.name), timings,
             entry.label.detail if entry.label else {}))
+
+
+def _step(number: int, what: str) -> None:
+    """A `-v` line as each step of an interaction starts: where a run stopped or hung can be
+    read from its log (benchmarks/chaos.py aims its kills by these lines)."""
+    log.debug("interaction %d: %s", number, what)
 
 
 def _check_base_frame(scene: Scene) -> None:

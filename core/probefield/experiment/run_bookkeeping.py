@@ -38,6 +38,9 @@ class RunBook:
         """The record's interactions and whether saved weights were loaded; the state's
         curve, times and re-scans continue from the record."""
         entries = self.record.interactions(repair=True)
+        self.record.remove_temporaries()
+        if self.config.images:  # the montage at the end shows the earlier sessions' too
+            self.strips.reload(len(entries))
         checkpoint = self.record.load_checkpoint()
         loaded = checkpoint is not None
         if checkpoint is not None:
@@ -117,6 +120,7 @@ class RunBook:
                record_mesh: Callable[[RunState], Any]) -> None:
         """Held-out scores, meshes, montage and the final metrics (also after Ctrl-C)."""
         self.trainer.stop_background()
+        log.debug("finishing: held-out scores, meshes, final images and metrics")
         if not state.views:
             self.write_metrics(state)
             return

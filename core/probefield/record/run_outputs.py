@@ -76,13 +76,26 @@ class ImageStrips:
             low=head.minimum, high=head.maximum, caption=caption, classes=head.classes,
             unit=head.unit)
         self.record.write_png(f"images/{name}.png", strip)
-        panel_w = strip.shape[1] // 5
-        self.thumbnails.append(strip[:, 2 * panel_w : 3 * panel_w])
+        self.thumbnails.append(_prediction_panel(strip))
         return strip
+
+    def reload(self, count: int) -> None:
+        """The prediction panels of interactions 1..`count` from their images, for a resumed
+        run (an interaction recorded without its image, by an older version, is left out)."""
+        for index in range(1, count + 1):
+            strip = self.record.read_png(f"images/{index:04d}.png")
+            if strip is not None:
+                self.thumbnails.append(_prediction_panel(strip))
 
     def write_montage(self, final_strip: np.ndarray) -> None:
         """`montage.png`: the final strip over every earlier interaction's prediction."""
         self.record.write_png("montage.png", images.montage(final_strip, self.thumbnails[:-1]))
+
+
+def _prediction_panel(strip: np.ndarray) -> np.ndarray:
+    """The middle of a strip's five panels: the prediction after the interaction."""
+    panel_w = strip.shape[1] // 5
+    return strip[:, 2 * panel_w : 3 * panel_w]
 
 
 def write_meshes(record: RunRecord, mesh: Any, field_net: Any, heads: Iterable[str]) -> None:

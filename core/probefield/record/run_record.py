@@ -145,6 +145,20 @@ class RunRecord:
         atomic_write(path, encoded.tobytes())
         return path
 
+    def read_png(self, relative: str) -> np.ndarray | None:
+        """An image of the record as RGB; None if it is not there or not readable."""
+        import cv2
+
+        image = cv2.imread(str(self.root / relative), cv2.IMREAD_COLOR)
+        return None if image is None else np.ascontiguousarray(image[..., ::-1])
+
+    def remove_temporaries(self) -> None:
+        """Delete what a kill inside `atomic_write` left (`.NAME.*.tmp`, never renamed
+        over its target); for `--resume`, when no other process writes the record."""
+        for path in self.root.rglob(".*.tmp"):
+            log.info("removing %s, left by a write that was cut off", path)
+            path.unlink(missing_ok=True)
+
     def write_trace(self, index: int, channels: dict[str, np.ndarray]) -> str:
         """The raw trace of interaction `index` as .npz; returns its path in the record."""
         buffer = io.BytesIO()
