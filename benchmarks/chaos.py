@@ -31,6 +31,8 @@ difference either way).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import random
@@ -41,6 +43,7 @@ import subprocess
 import sys
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -68,6 +71,10 @@ FAST = ["--geometry-s", "8", "--train-s", "0.5", "--steps-per-second", "30"]
 
 #: The run processes started and not yet ended, killed if this benchmark is stopped.
 RUNNING: set[subprocess.Popen] = set()
+#: One record check at a time (they redirect this process's stdout).
+CHECKING = threading.Lock()
+#: Set when the benchmark stops: no run process starts any more.
+STOPPING = threading.Event()
 
 
 def probefield(*words: str) -> list[str]:
@@ -88,6 +95,8 @@ class Session:
 
     @classmethod
     def start(cls, command: list[str], log_path: Path) -> Session:
+        if STOPPING.is_set():
+            raise RuntimeError("the benchmark is stopping")
         process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                    text=True, bufsize=1, env={**os.environ,
                                                               "PYTHONUNBUFFERED": "1"})
@@ -200,14 +209,24 @@ def checkpoint_in_a_field(root: Path) -> int | None:
     return int(state["interactions"])
 
 
+def record_check(root: Path) -> tuple[int, str]:
+    """`probefield record check ROOT`, the command's own code run in this process (a
+    process per check would cost seconds of imports each time): exit code, what it said."""
+    from probefield.cli.main import main as cli
+
+    said = io.StringIO()
+    with CHECKING, contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+        code = cli(["record", "check", str(root)])
+    return code, said.getvalue()
+
+
 def audit(root: Path, before: list[bytes], final_total: int | None = None) -> dict[str, Any]:
     """What a kill (or the end) left in the record, and every problem with it. `before`: the
     lines the record held at the last audit, which must all still be there, unchanged."""
     problems: list[str] = []
-    check = subprocess.run(probefield("record", "check", str(root)), capture_output=True,
-                           text=True, timeout=300)
-    if check.returncode != 0:
-        problems.append(f"record check failed: {check.stderr.strip()[-300:]}")
+    code, said = record_check(root)
+    if code != 0:
+        problems.append(f"record check failed: {said[-300:]}")
     lines, torn = jsonl_lines(root)
     indices = [json.loads(line)["index"] for line in lines]
     k = len(lines)
@@ -258,13 +277,16 @@ class Timing:
     """The phases' lengths measured so far (over every session of this benchmark)."""
 
     seen: dict[str, list[float]] = field(default_factory=dict)
+    lock: threading.Lock = field(default_factory=threading.Lock)
 
     def add(self, session: Session) -> None:
-        for phase, values in session.durations().items():
-            self.seen.setdefault(phase, []).extend(values)
+        with self.lock:
+            for phase, values in session.durations().items():
+                self.seen.setdefault(phase, []).extend(values)
 
     def usual(self, phase: str) -> float:
-        values = self.seen.get(phase)
+        with self.lock:
+            values = list(self.seen.get(phase, []))
         return statistics.median(values) if values else PRIOR_S[phase]
 
 
@@ -294,6 +316,12 @@ def chaos_run(seed: int, args: argparse.Namespace, rng: random.Random, timing: T
     for number, target in enumerate(plan, start=1):
         lines_now = len(before)
         interaction_phase = target in ("select", "act", "return", "train", "record")
+        if interaction_phase and lines_now >= args.interactions - 1 and number < len(plan) - 1:
+            # one interaction short of the end, a kill in an interaction might come after
+            # the last line and end the run before its kills are done: the scan or fit,
+            # which every resume goes through, until the last kills
+            target = rng.choice(("scan", "fit"))
+            interaction_phase = False
         occurrence = rng.choice((1, 2)) if interaction_phase and \
             lines_now < args.interactions - 2 else 1
         session = Session.start(command, log_path)
@@ -387,27 +415,34 @@ def main() -> None:
     parser.add_argument("--no-finish-kill", action="store_true",
                         help="do not aim each run's last kill at its final files")
     parser.add_argument("--phase-timeout", type=float, default=900.0)
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="runs at a time (each its own process; the kills stay aimed by "
+                        "each run's own lines, only the phases get longer)")
     parser.add_argument("--extra", nargs=argparse.REMAINDER, default=[],
                         help="more `probefield run` options for every run (last)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     if any(args.out.iterdir()):
         raise SystemExit(f"{args.out} is not empty; give an empty --out")
-    rng = random.Random(args.seed)
     timing = Timing()
     seeds = list(range(args.seed, args.seed + args.runs))
     started = time.monotonic()
-    runs = []
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    try:
-        for seed in seeds:
-            print(f"run seed {seed}: {args.kills} kills", flush=True)
-            runs.append(chaos_run(seed, args, rng, timing, args.out))
-    finally:
-        for process in list(RUNNING):
-            process.kill()
-    print("unkilled runs of the same seeds", flush=True)
-    unkilled = {seed: unkilled_run(seed, args, args.out) for seed in seeds}
+
+    def killed(seed: int) -> dict[str, Any]:
+        print(f"run seed {seed}: {args.kills} kills", flush=True)
+        return chaos_run(seed, args, random.Random(seed), timing, args.out)
+
+    with ThreadPoolExecutor(max(1, args.jobs)) as pool:
+        try:
+            runs = list(pool.map(killed, seeds))
+            print("unkilled runs of the same seeds", flush=True)
+            unkilled = dict(zip(seeds, pool.map(lambda s: unkilled_run(s, args, args.out),
+                                                seeds), strict=True))
+        finally:  # stopped: no new run process, and the running ones killed
+            STOPPING.set()
+            for process in list(RUNNING):
+                process.kill()
     spread = max(u["miou"] for u in unkilled.values()) - min(u["miou"]
                                                               for u in unkilled.values())
     for run in runs:
