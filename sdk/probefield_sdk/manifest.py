@@ -16,7 +16,12 @@ from probefield_sdk.naming import MODE_ID_MAX_LENGTH, MODE_ID_PATTERN
 
 #: The SDK api version this package implements, "MAJOR.MINOR". A host accepts manifests of
 #: the same major version whose minor version is not newer than the one it was built with.
-API_VERSION = "1.2"
+API_VERSION = "1.3"
+
+#: Seconds the host waits for one sensor read unless a manifest sets `sensor_timeout_s`. The
+#: built-in sensors answer in milliseconds; a real spectrometer at its longest integration
+#: time takes about a second.
+DEFAULT_SENSOR_TIMEOUT_S = 10.0
 
 _REF = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 _SHARED_NAME = re.compile(r"^[a-z][a-z0-9_\-]*$")
@@ -144,6 +149,13 @@ class ModeManifest(_Strict):
     primitive: str = Field(description="Reference to the action primitive factory.")
     feasibility: str = Field(description="Reference to the feasibility rule factory.")
     converter: str = Field(description="Reference to the label converter factory.")
+    sensor_timeout_s: float = Field(
+        default=DEFAULT_SENSOR_TIMEOUT_S,
+        gt=0,
+        le=600,
+        description="Seconds one sensor read may take; a read that has not returned by then "
+        "is abandoned and the interaction recorded as failed with reason 'timeout' (api 1.3).",
+    )
     settings: str | None = Field(
         default=None,
         description="Reference to a pydantic model of the mode's tunables (limits, thresholds); "

@@ -17,6 +17,7 @@ from probefield.selection.strategies import make_strategy
 from probefield.selection.strategy_hooks import StrategyHooks
 from probefield_sdk import CategoricalLabels, InteractionTarget, Pose
 from probefield_sdk.mode_parts import ModeParts, build_mode
+from probefield_sdk.sensor_guard import GuardedSensor
 
 #: Candidates checked with the fallback pre-contact pose when a primitive gives none.
 FALLBACK_STANDOFF_M = 0.05
@@ -34,6 +35,11 @@ class ActiveMode:
     strategy: StrategyHooks
     queries: dict[int, QueryMask] = field(default_factory=dict)
     background: int | float | None = None
+    #: The sensor as the primitive gets it: time-limited and checked against its spec.
+    sensor: GuardedSensor = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.sensor = GuardedSensor.for_mode(self.parts)
 
     @property
     def id(self) -> str:

@@ -2,7 +2,8 @@
 
 Installed with the SDK as a pytest plugin, so the fixtures below are available in any test
 suite without imports: `mode_registry`, `register_mode`, `fake_robot`. `load_trace` reads
-a recorded interaction back for a converter regression test.
+a recorded interaction back for a converter regression test; `FaultInjector` arms one of
+`FAULTS` in a mode's parts, and `check_mode_faults` runs the mode under all of them.
 """
 
 from probefield_sdk.testing.conformance import (
@@ -10,22 +11,30 @@ from probefield_sdk.testing.conformance import (
     ModeConformance,
     SurfaceOutcome,
     assert_mode_conforms,
+    check_mode_faults,
     fake_surfaces,
     manifest_plugin,
     register_for_test,
 )
 from probefield_sdk.testing.fake_robot import FakeRobot
+from probefield_sdk.testing.fault_checks import FaultOutcome
+from probefield_sdk.testing.faults import FAULTS, Fault, FaultInjector
 from probefield_sdk.testing.recorded import load_trace
 from probefield_sdk.testing.synthetic_view import box_on_table_view
 
 __all__ = [
+    "FAULTS",
     "ConformanceReport",
     "FakeEntryPoint",
     "FakeRobot",
+    "Fault",
+    "FaultInjector",
+    "FaultOutcome",
     "ModeConformance",
     "SurfaceOutcome",
     "assert_mode_conforms",
     "box_on_table_view",
+    "check_mode_faults",
     "fake_surfaces",
     "load_trace",
     "manifest_plugin",

@@ -31,7 +31,9 @@ from probefield_sdk.parts import (
     check_label,
 )
 from probefield_sdk.registry import ModeRegistry
+from probefield_sdk.sensor_guard import GuardedSensor
 from probefield_sdk.testing.fake_robot import FakeRobot
+from probefield_sdk.testing.fault_checks import FaultOutcome, check_faults, dry_run
 from probefield_sdk.testing.synthetic_view import box_on_table_view
 
 _DEFAULT_READINGS: dict[str, Any] = {
@@ -71,6 +73,8 @@ class ConformanceReport:
     trace: Trace | None = None
     labels: list[Label] = field(default_factory=list)
     surfaces: dict[str, SurfaceOutcome] = field(default_factory=dict)
+    #: Fault name -> what the host made of it (`check_mode_faults`).
+    faults: dict[str, FaultOutcome] = field(default_factory=dict)
 
 
 def label_text(space: CategoricalLabels | ContinuousLabels, label: Label) -> str:
@@ -173,8 +177,10 @@ def checked_label(parts: ModeParts, trace: Trace, where: str) -> Label:
 
 
 def run_primitive(parts: ModeParts, robot: Any, target: InteractionTarget) -> Trace:
-    """Execute the primitive and stamp the trace with the mode id, as the host does."""
-    trace = parts.primitive.execute(robot, target, parts.sensor)
+    """Execute the primitive with the host's guard around its sensor (a reading of the
+    wrong shape or with NaN is refused) and stamp the trace with the mode id, as the host
+    does."""
+    trace = parts.primitive.execute(robot, target, GuardedSensor.for_mode(parts))
     assert isinstance(trace, Trace), (
         f"mode {parts.manifest.id!r}: primitive returned {type(trace).__name__}, not a Trace"
     )
@@ -236,6 +242,20 @@ def check_expected(parts: ModeParts, outcomes: Mapping[str, SurfaceOutcome],
             )
 
 
+def check_mode_faults(parts: ModeParts, target: InteractionTarget) -> dict[str, FaultOutcome]:
+    """Every injected fault (`probefield_sdk.testing.faults.FAULTS`) on the first fake
+    surface the mode labels: each is recorded with its reason, the next interaction labels."""
+    for name in fake_surfaces(parts, target):
+        def fresh(name: str = name) -> FakeRobot:
+            return fake_surfaces(parts, target)[name]
+
+        clean, mid_motion = dry_run(parts, target, fresh)
+        if clean.label is not None:
+            return check_faults(parts, target, fresh, mid_motion)
+    raise AssertionError(f"mode {parts.manifest.id!r} labels none of the fake surfaces, so "
+                         "the fault checks have nowhere to run")
+
+
 def assert_mode_conforms(
     mode: str | types.ModuleType | ModeManifest | dict | object,
     *,
@@ -245,6 +265,7 @@ def assert_mode_conforms(
     maps: SurfaceMaps | None = None,
     surfaces: Mapping[str, Any] | None = None,
     expected: Mapping[str, Expectation] | None = None,
+    faults: bool = True,
 ) -> ConformanceReport:
     """Run every conformance check on one mode; raise AssertionError on the first failure.
 
@@ -254,7 +275,9 @@ def assert_mode_conforms(
     `fake_surfaces`, a rigid block, a soft spring and a sliding box; `robot` adds one
     more, named "robot"), and every label must fit the label space; `expected` says what
     named surfaces must give. `traces` are recorded or synthetic raw traces (see
-    `load_trace`) the converter must turn into valid labels.
+    `load_trace`) the converter must turn into valid labels. With `faults` (the default)
+    the mode also runs under every injected fault (`check_mode_faults`): each must be
+    recorded with its reason, and the next interaction must label.
     """
     if registry is None:
         registry = ModeRegistry(strict=True)
@@ -295,6 +318,8 @@ def assert_mode_conforms(
     report.labels = [o.label for o in labelled if o.label is not None]
     for number, raw in enumerate(traces, start=1):
         report.labels.append(checked_label(parts, raw, f"example trace {number}"))
+    if faults:
+        report.faults = check_mode_faults(parts, report.target)
     return report
 
 
@@ -342,7 +367,17 @@ class ModeConformance:
 
     def test_mode_runs_on_fake_surfaces_and_labels_within_its_space(self) -> None:
         registry, mode_id = self._registry()
-        assert_mode_conforms(mode_id, registry=registry, expected=self.expected)
+        assert_mode_conforms(mode_id, registry=registry, expected=self.expected, faults=False)
+
+    def test_every_fault_is_recorded_with_its_reason_and_the_next_interaction_labels(
+            self) -> None:
+        """A sensor that raises, hangs or returns NaN or the wrong shape, a converter that
+        raises or gives a label outside its space or a NaN confidence, a primitive that
+        raises mid-motion: what the host records for each."""
+        registry, mode_id = self._registry()
+        parts = build_mode(registry, mode_id)
+        maps = box_on_table_view()
+        check_mode_faults(parts, pick_target(parts, maps, check_feasibility(parts, maps)))
 
     def test_example_traces_label_within_its_space(self) -> None:
         registry, mode_id = self._registry()
