@@ -101,7 +101,7 @@ class GuardedSensor:
 
 def checked_reading(spec: ReadingSpec, value: Any, mode_id: str = "") -> FloatArray:
     """`value` as a float array of `spec.shape` with only finite numbers, or InvalidReading."""
-    whose = f"sensor {spec.name!r} of mode {mode_id!r}"
+    whose = f"sensor {spec.name!r}" + (f" of mode {mode_id!r}" if mode_id else "")
     try:
         reading = np.asarray(value, dtype=float)
     except (TypeError, ValueError):

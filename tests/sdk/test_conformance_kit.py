@@ -27,7 +27,7 @@ def poke_like(mode_id: str, **changes: object) -> ModeManifest:
 def test_a_primitive_reused_under_another_mode_id_passes_the_kit():
     # the poke primitive writes trace.mode "poke" from its settings; reused under another
     # id it cannot know that id, so the kit (like the host) stamps it
-    report = assert_mode_conforms(poke_like("stiffness-check"))
+    report = assert_mode_conforms(poke_like("stiffness-check"), faults=False)
     assert report.trace is not None and report.trace.mode == "stiffness-check"
     assert {o.trace.mode for o in report.surfaces.values() if o.trace} == {"stiffness-check"}
 
@@ -91,7 +91,7 @@ def test_a_mode_that_labels_no_fake_surface_fails_with_each_surfaces_reason(site
 
 
 def test_the_kit_reports_each_surfaces_label_for_authors_to_assert_on():
-    report = assert_mode_conforms("probefield_poke")
+    report = assert_mode_conforms("probefield_poke", faults=False)
     classes = {name: RIGIDITY_LABELS.classes[int(o.label.value)]
                for name, o in report.surfaces.items() if o.label is not None}
     assert classes["rigid_block"] == "rigid" and classes["soft_spring"] == "soft"

@@ -189,6 +189,12 @@ class RunSession:
         overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
         return cls(load_run_config(config_file, **overrides), None, resume=False)
 
+    def wrap_parts(self, wrap: Callable[[ModeParts], ModeParts]) -> None:
+        """Run each mode with `wrap(parts)` in place of its built parts: how tests and
+        `benchmarks/fault_matrix.py` inject a fault into a real run."""
+        self._inputs()
+        self._parts = {mode_id: wrap(parts) for mode_id, parts in self._parts.items()}
+
     def check_inputs(self) -> None:
         """Every check a run makes before it records anything (`probefield config
         validate`); raises SessionError naming the first problem. Touches no hardware."""

@@ -88,7 +88,8 @@ class Interaction(BaseModel):
     reason: str | None = Field(None, description="Why it failed (`no_ik`, `collision`, ...).")
     message: str | None = Field(None, description="The failure's message.")
     traceback: str | None = Field(None, description="Where a part of the mode raised "
-                                  "(reason `primitive_error` or `converter_error`).")
+                                  "(reason `sensor_error`, `primitive_error` or "
+                                  "`converter_error`).")
     label: RecordedLabel | None = None
     labelled_keyframes: list[int] = Field(default_factory=list)
     disturbance: bool = Field(False, description="The look again found the scene disturbed.")

@@ -249,9 +249,9 @@ def check_mode_faults(parts: ModeParts, target: InteractionTarget) -> dict[str, 
         def fresh(name: str = name) -> FakeRobot:
             return fake_surfaces(parts, target)[name]
 
-        clean, mid_motion = dry_run(parts, target, fresh)
-        if clean.label is not None:
-            return check_faults(parts, target, fresh, mid_motion)
+        watched = dry_run(parts, target, fresh)
+        if watched.result.label is not None:
+            return check_faults(parts, target, fresh, watched)
     raise AssertionError(f"mode {parts.manifest.id!r} labels none of the fake surfaces, so "
                          "the fault checks have nowhere to run")
 

@@ -44,13 +44,42 @@ class FaultOutcome:
         return f"{self.fault}: expected {self.expected}, {got}"
 
 
-class _CountingRobot:
-    """Counts guarded moves of a dry run, to choose where the mid-motion fault goes."""
+@dataclass
+class DryRun:
+    """A clean interaction, watched: what the fault checks need to know of the mode."""
 
-    def __init__(self, robot: Any) -> None:
-        self.robot = robot
-        self.guarded_moves = 0
+    result: InteractionResult
+    #: Where the mid-motion fault goes: `guarded_move` for a primitive that makes one (a
+    #: contact mode), `move_to` for one that only moves there (a hovering sensor).
+    mid_motion: MidMotion
+    #: Reads through the sensor the primitive was given, and reads of the robot's sensors
+    #: the primitive made itself, past the host's guard.
+    sensor_reads: int = 0
+    direct_reads: int = 0
 
+
+class _Watched:
+    """The robot and sensor of a dry run, counting guarded moves and reads."""
+
+    def __init__(self, robot: Any, sensor: Any) -> None:
+        self.robot, self.sensor = robot, sensor
+        self.guarded_moves = self.sensor_reads = self.direct_reads = 0
+        self._in_sensor = False
+
+    # the sensor's side
+    @property
+    def spec(self) -> Any:
+        return self.sensor.spec
+
+    def read(self, robot: Any) -> Any:
+        self.sensor_reads += 1
+        self._in_sensor = True
+        try:
+            return self.sensor.read(robot)
+        finally:
+            self._in_sensor = False
+
+    # the robot's side
     def __getattr__(self, name: str) -> Any:
         return getattr(self.robot, name)
 
@@ -62,15 +91,22 @@ class _CountingRobot:
         self.guarded_moves += 1
         return self.robot.guarded_move(move)
 
+    def read_wrench(self) -> Any:
+        self.direct_reads += not self._in_sensor
+        return self.robot.read_wrench()
 
-def dry_run(parts: ModeParts, target: InteractionTarget,
-            robot: Callable[[], Any]) -> tuple[InteractionResult, MidMotion]:
-    """One clean interaction, and where the mid-motion fault goes: `guarded_move` for a
-    primitive that makes one at `target` (a contact mode), `move_to` for one that only
-    moves there (a hovering sensor)."""
-    counting = _CountingRobot(robot())
-    result = perform(parts, GuardedSensor.for_mode(parts), counting, target)
-    return result, "guarded_move" if counting.guarded_moves else "move_to"
+    def read_sensor(self, name: str) -> Any:
+        self.direct_reads += not self._in_sensor
+        return self.robot.read_sensor(name)
+
+
+def dry_run(parts: ModeParts, target: InteractionTarget, robot: Callable[[], Any]) -> DryRun:
+    """One clean interaction on `robot()`, watched."""
+    watched = _Watched(robot(), parts.sensor)
+    guard = GuardedSensor(watched, parts.manifest.sensor_timeout_s, parts.manifest.id)
+    result = perform(parts, guard, watched, target)
+    return DryRun(result, "guarded_move" if watched.guarded_moves else "move_to",
+                  watched.sensor_reads, watched.direct_reads)
 
 
 def run_fault(parts: ModeParts, fault: str, target: InteractionTarget,
@@ -87,24 +123,33 @@ def run_fault(parts: ModeParts, fault: str, target: InteractionTarget,
         injector.release()
     assert injector.fired, (
         f"mode {parts.manifest.id!r}: fault {fault!r} never went off: the "
-        f"{FAULTS[fault].part} was not used in the interaction (a primitive must read "
-        "through the `sensor` it is given: the host guards only that one)"
+        f"{FAULTS[fault].part} was not used in the interaction"
     )
     return FaultOutcome(fault, FAULTS[fault].reason, first, second)
 
 
 def check_faults(parts: ModeParts, target: InteractionTarget, robot: Callable[[], Any],
-                 mid_motion: MidMotion | None = None) -> dict[str, FaultOutcome]:
+                 watched: DryRun | None = None) -> dict[str, FaultOutcome]:
     """Every fault of `FAULTS` on a fresh `robot()` at `target`, where the mode labels;
     an AssertionError names the faults the host would not record as expected.
-    `mid_motion` (from `dry_run`) is found with a clean interaction when not given."""
+
+    `watched` (a `dry_run`, made here when not given) says where the mid-motion fault goes
+    and whether the primitive reads its sensor: the sensor faults are left out for one
+    that never does (its measurement is the guarded move's own trace), and one that reads
+    the robot's sensors itself, past the guard, fails."""
     mode_id = parts.manifest.id
-    if mid_motion is None:
-        clean, mid_motion = dry_run(parts, target, robot)
-        assert clean.label is not None, (
-            f"mode {mode_id!r}: the fault checks need a surface it labels, got {clean.failure}"
-        )
-    outcomes = {name: run_fault(parts, name, target, robot, mid_motion) for name in FAULTS}
+    watched = watched or dry_run(parts, target, robot)
+    assert watched.result.label is not None, (
+        f"mode {mode_id!r}: the fault checks need a surface it labels, got "
+        f"{watched.result.failure}"
+    )
+    assert not watched.direct_reads, (
+        f"mode {mode_id!r}: the primitive read the robot's sensors itself "
+        f"({watched.direct_reads} reads past the `sensor` it is given): the host guards only "
+        "that sensor (time limit, shape, NaN), so read through it"
+    )
+    names = [n for n, f in FAULTS.items() if f.part != "sensor" or watched.sensor_reads]
+    outcomes = {n: run_fault(parts, n, target, robot, watched.mid_motion) for n in names}
     wrong = [o.describe() for o in outcomes.values() if not o.recorded]
     assert not wrong, (
         f"mode {mode_id!r}: the host would not record these faults as it should: "

@@ -1,0 +1,75 @@
+"""Fault matrix: every fault of a mode's parts x every built-in mode, in the simulator.
+
+    python benchmarks/fault_matrix.py [--modes poke spectro push] [--faults ...]
+                                      [--json docs/results/fault_matrix.json]
+
+Each cell is a short run (3 interactions; poke and spectro on tiny-test, push on
+push-heavy-box) with the fault injected by the SDK kit's `FaultInjector` into interaction
+2, and a sensor timeout of 0.5 s. A cell passes when interaction 2 is recorded with the
+fault's reason, the run finishes, and interaction 3 succeeds. Bar (issue 23): every cell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from probefield.bench.fault_runs import SCENE_OF_MODE, FaultRun, fault_run
+from probefield_sdk.testing.faults import FAULTS
+
+COLUMNS = ("fault", "mode", "expected", "reason recorded", "run status", "interactions",
+           "next succeeded", "ok")
+
+
+def row(run: FaultRun) -> tuple[str, ...]:
+    return (run.fault, run.mode, run.expected, run.reason or "(none)", run.status,
+            str(run.interactions), {True: "yes", False: "no", None: "-"}[run.next_succeeded],
+            "yes" if run.ok else "NO")
+
+
+def table(runs: list[FaultRun]) -> str:
+    """The matrix as a Markdown table."""
+    lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    lines += ["| " + " | ".join(row(r)) + " |" for r in runs]
+    return "\n".join(lines)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--modes", nargs="+", default=list(SCENE_OF_MODE))
+    parser.add_argument("--faults", nargs="+", default=list(FAULTS), choices=list(FAULTS))
+    parser.add_argument("--json", type=Path, default=None,
+                        help="write the matrix here (docs/results/fault_matrix.json)")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    runs: list[FaultRun] = []
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp:
+        for mode in args.modes:
+            for fault in args.faults:
+                run = fault_run(Path(tmp) / f"{mode}-{fault}", mode, fault, seed=args.seed)
+                runs.append(run)
+                print(" | ".join(row(run)) + f" | {run.wall_s:.0f} s", flush=True)
+    print()
+    print(table(runs))
+    passed = sum(r.ok for r in runs)
+    print(f"\n{passed}/{len(runs)} cells pass; {time.perf_counter() - started:.0f} s")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({
+            "command": "python " + " ".join(sys.argv), "seed": args.seed,
+            "machine": platform.platform(), "passed": passed, "cells": len(runs),
+            "runs": [r.as_dict() for r in runs],
+        }, indent=1) + "\n")
+    return 0 if passed == len(runs) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,122 @@
+"""A real run in the simulator with one fault injected into one interaction of its mode.
+
+The mode's parts are wrapped by the SDK's `FaultInjector` (the kit's own, so the matrix
+and a mode author's conformance check try the same faults), the fault goes off in
+interaction `on_interaction`, and the record says what the host made of it: the failed
+interaction's reason, whether the run went on to its end, and whether the interaction
+after it succeeded (the arm got back, the sensor guard was not blocked by a hung read).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from probefield_sdk.mode_parts import ModeParts
+from probefield_sdk.testing.fault_checks import dry_run
+from probefield_sdk.testing.faults import FAULTS, FaultInjector, MidMotion
+
+#: The scene each built-in mode is tried on: one with ground truth of its property.
+SCENE_OF_MODE = {"poke": "tiny-test", "spectro": "tiny-test", "push": "push-heavy-box"}
+#: The sensor timeout (s) of a faulty run, so a hung read costs half a second, not ten.
+RUN_TIMEOUT_S = 0.5
+#: A short run: the fault in interaction 2 of 3, the scan and training cut to seconds.
+SHORT_RUN = {
+    "interactions": 3, "scan.geometry_s": 8.0, "scan.views": 6,
+    "training.per_interaction_s": 0.5, "training.steps_per_second": 30.0,
+    "selection.confident_below": None,
+}
+
+
+@dataclass
+class FaultRun:
+    """What one faulty run recorded."""
+
+    fault: str
+    mode: str
+    scene: str
+    expected: str
+    #: The reason recorded for the interaction the fault went off in (None: it succeeded).
+    reason: str | None
+    message: str | None
+    status: str
+    interactions: int
+    #: Whether the interaction after the faulty one succeeded (None: there was none).
+    next_succeeded: bool | None
+    #: How often the fault went off (0: the mode never reached the faulty part).
+    fired: int
+    wall_s: float
+
+    @property
+    def ok(self) -> bool:
+        return (self.reason == self.expected and self.status == "finished"
+                and bool(self.next_succeeded))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "ok": self.ok}
+
+
+def mid_motion_of(parts: ModeParts) -> MidMotion:
+    """Where the mode's primitive raises mid-motion, from a dry run on the kit's fake robot."""
+    from probefield_sdk.testing.conformance import check_feasibility, fake_surfaces, pick_target
+    from probefield_sdk.testing.synthetic_view import box_on_table_view
+
+    maps = box_on_table_view()
+    target = pick_target(parts, maps, check_feasibility(parts, maps))
+    name = next(iter(fake_surfaces(parts, target)))
+    return dry_run(parts, target, lambda: fake_surfaces(parts, target)[name]).mid_motion
+
+
+def run_with_faults(out: Path, mode: str, faults: Mapping[int, str], *,
+                    timeout_s: float = RUN_TIMEOUT_S, **overrides: Any
+                    ) -> tuple[dict[str, Any], list[Any], list[FaultInjector]]:
+    """Run `mode` on its scene (`SCENE_OF_MODE`) with `faults[n]` going off in interaction
+    n; `overrides` change the run config (`SHORT_RUN` by default). Returns the run's
+    metrics, its record's interactions and the injectors (how often each fault fired)."""
+    from probefield.experiment.session import RunSession
+    from probefield.record.run_record import RunRecord
+
+    settings = {"scene": SCENE_OF_MODE.get(mode, "tiny-test"), "modes": [mode], **SHORT_RUN,
+                **overrides}
+    session = RunSession.prepare(overrides=settings, out=out)
+    injectors: list[FaultInjector] = []
+
+    def inject(parts: ModeParts) -> ModeParts:
+        wrapped = replace(parts, manifest=parts.manifest.model_copy(
+            update={"sensor_timeout_s": timeout_s}))
+        mid_motion = mid_motion_of(parts)
+        for interaction, fault in sorted(faults.items()):
+            injectors.append(FaultInjector(fault, on_interaction=interaction,
+                                           mid_motion=mid_motion))
+            wrapped = injectors[-1].wrap(wrapped)
+        return wrapped
+
+    session.wrap_parts(inject)
+    try:
+        metrics = session.run()
+    finally:
+        for injector in injectors:
+            injector.release()
+    return metrics, RunRecord.open(out).interactions(), injectors
+
+
+def fault_run(out: Path, mode: str, fault: str, *, on_interaction: int = 2,
+              timeout_s: float = RUN_TIMEOUT_S, **overrides: Any) -> FaultRun:
+    """One cell of the matrix: `fault` in interaction `on_interaction` of a short run."""
+    started = time.perf_counter()
+    metrics, entries, injectors = run_with_faults(out, mode, {on_interaction: fault},
+                                                  timeout_s=timeout_s, **overrides)
+    faulty = entries[on_interaction - 1] if len(entries) >= on_interaction else None
+    after = entries[on_interaction] if len(entries) > on_interaction else None
+    return FaultRun(
+        fault=fault, mode=mode, expected=FAULTS[fault].reason,
+        scene=str(overrides.get("scene", SCENE_OF_MODE.get(mode, "tiny-test"))),
+        reason=None if faulty is None or faulty.success else faulty.reason,
+        message=None if faulty is None else faulty.message,
+        status=str(metrics.get("status")), interactions=len(entries),
+        next_succeeded=None if after is None else bool(after.success),
+        fired=sum(i.fired for i in injectors), wall_s=time.perf_counter() - started,
+    )

@@ -1,0 +1,48 @@
+"""Faults injected into a real run's mode (the SDK kit's `FaultInjector`): each is a failed
+interaction with its reason, its pixel masked, and the run goes on to succeed again."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from small_runs import SMALL
+
+from probefield.bench.fault_runs import SCENE_OF_MODE, run_with_faults
+from probefield.experiment.experimenter import FAILED_RADIUS_PX
+from probefield_sdk.testing.faults import FAULTS
+
+SHORT = {k: v for k, v in SMALL.items() if k != "scene"}
+
+
+def test_a_hang_a_wrong_shape_and_a_raise_mid_motion_are_recorded_and_the_run_goes_on(
+        tmp_path):
+    faults = {2: "sensor_hangs", 3: "sensor_wrong_shape", 4: "primitive_raises_mid_motion"}
+    metrics, entries, injectors = run_with_faults(
+        tmp_path / "run", "poke", faults, timeout_s=0.3, **{**SHORT, "interactions": 5})
+    assert metrics["status"] == "finished" and len(entries) == 5
+    assert all(i.fired for i in injectors)
+    assert [e.success for e in entries] == [True, False, False, False, True]
+    assert [e.reason for e in entries[1:4]] == ["timeout", "invalid_reading",
+                                                "primitive_error"]
+    assert "did not answer within 0.3 s" in entries[1].message
+    assert "shape (7,), its spec declares (6,)" in entries[2].message
+    assert "after its first guarded_move" in entries[3].traceback
+    assert metrics["failures"] == {"timeout": 1, "invalid_reading": 1, "primitive_error": 1}
+    # each failed pixel and a disc around it are masked: no later pick in that view lands there
+    for n, failed in enumerate(entries[1:4], start=1):
+        for later in entries[n + 1:]:
+            if later.view == failed.view:
+                assert np.hypot(*np.subtract(later.pixel, failed.pixel)) > FAILED_RADIUS_PX
+    # the arm came back from the raise mid-motion: the next press measured the surface
+    assert entries[4].label is not None and entries[4].reading is not None
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", list(SCENE_OF_MODE))
+@pytest.mark.parametrize("fault", list(FAULTS))
+def test_the_fault_matrix_cell_is_recorded_and_the_run_goes_on(tmp_path, mode, fault):
+    """`benchmarks/fault_matrix.py`, cell by cell."""
+    from probefield.bench.fault_runs import fault_run
+
+    run = fault_run(tmp_path / "run", mode, fault)
+    assert run.fired and run.ok, run.as_dict()
