@@ -3,10 +3,12 @@
     python benchmarks/fault_matrix.py [--modes poke spectro push] [--faults ...]
                                       [--json docs/results/fault_matrix.json]
 
-Each cell is a short run (3 interactions; poke and spectro on tiny-test, push on
-push-heavy-box) with the fault injected by the SDK kit's `FaultInjector` into interaction
-2, and a sensor timeout of 0.5 s. A cell passes when interaction 2 is recorded with the
-fault's reason, the run finishes, and interaction 3 succeeds. Bar (issue 23): every cell.
+One short run per mode (poke and spectro on tiny-test, push on push-heavy-box; the scan
+and training cut to seconds, a sensor timeout of 0.5 s) with every fault of the SDK kit's
+`FAULTS`, injected by its `FaultInjector`, each in its own interaction: 2, 4, ..., 18,
+with a clean interaction before and after each, 19 in all. A cell passes when its
+interaction is recorded with the fault's reason, the run finishes, and the interaction
+after it succeeds. Bar (issue 23): every cell.
 """
 
 from __future__ import annotations
@@ -20,16 +22,17 @@ import tempfile
 import time
 from pathlib import Path
 
-from probefield.bench.fault_runs import SCENE_OF_MODE, FaultRun, fault_run
+from probefield.bench.fault_runs import SCENE_OF_MODE, FaultRun, fault_matrix_run
 from probefield_sdk.testing.faults import FAULTS
 
-COLUMNS = ("fault", "mode", "expected", "reason recorded", "run status", "interactions",
-           "next succeeded", "ok")
+COLUMNS = ("fault", "mode", "interaction", "expected", "reason recorded", "run status",
+           "run interactions", "next succeeded", "ok")
 
 
 def row(run: FaultRun) -> tuple[str, ...]:
-    return (run.fault, run.mode, run.expected, run.reason or "(none)", run.status,
-            str(run.interactions), {True: "yes", False: "no", None: "-"}[run.next_succeeded],
+    return (run.fault, run.mode, str(run.interaction), run.expected, run.reason or "(none)",
+            run.status, str(run.interactions),
+            {True: "yes", False: "no", None: "-"}[run.next_succeeded],
             "yes" if run.ok else "NO")
 
 
@@ -53,10 +56,10 @@ def main() -> int:
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         for mode in args.modes:
-            for fault in args.faults:
-                run = fault_run(Path(tmp) / f"{mode}-{fault}", mode, fault, seed=args.seed)
-                runs.append(run)
-                print(" | ".join(row(run)) + f" | {run.wall_s:.0f} s", flush=True)
+            rows = fault_matrix_run(Path(tmp) / mode, mode, args.faults, seed=args.seed)
+            runs += rows
+            print(f"{mode}: {sum(r.ok for r in rows)}/{len(rows)} cells pass in "
+                  f"{rows[0].wall_s:.0f} s", flush=True)
     print()
     print(table(runs))
     passed = sum(r.ok for r in runs)
@@ -66,6 +69,7 @@ def main() -> int:
         args.json.write_text(json.dumps({
             "command": "python " + " ".join(sys.argv), "seed": args.seed,
             "machine": platform.platform(), "passed": passed, "cells": len(runs),
+            "wall_s": {r.mode: round(r.wall_s, 1) for r in runs},
             "runs": [r.as_dict() for r in runs],
         }, indent=1) + "\n")
     return 0 if passed == len(runs) else 1

@@ -126,7 +126,7 @@ def test_the_installed_mode_passes_its_generated_tests(author):
     tests = author.run("-m", "pytest", "-q", "-p", "no:cacheprovider",
                        str(author.root / DISTRIBUTION / "tests"))
     assert tests.returncode == 0, tests.stdout + tests.stderr
-    assert "8 passed" in tests.stdout
+    assert "9 passed" in tests.stdout
 
 
 def test_the_new_mode_maps_a_scene_in_a_three_interaction_run(mapped):

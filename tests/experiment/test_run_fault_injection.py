@@ -39,10 +39,11 @@ def test_a_hang_a_wrong_shape_and_a_raise_mid_motion_are_recorded_and_the_run_go
 
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", list(SCENE_OF_MODE))
-@pytest.mark.parametrize("fault", list(FAULTS))
-def test_the_fault_matrix_cell_is_recorded_and_the_run_goes_on(tmp_path, mode, fault):
-    """`benchmarks/fault_matrix.py`, cell by cell."""
-    from probefield.bench.fault_runs import fault_run
+def test_every_fault_of_the_matrix_is_recorded_and_the_run_goes_on(tmp_path, mode):
+    """`benchmarks/fault_matrix.py`, one mode per test: every fault in one run."""
+    from probefield.bench.fault_runs import fault_matrix_run
 
-    run = fault_run(tmp_path / "run", mode, fault)
-    assert run.fired and run.ok, run.as_dict()
+    rows = fault_matrix_run(tmp_path / "run", mode)
+    assert [r.fault for r in rows] == list(FAULTS)
+    bad = [r.as_dict() for r in rows if not (r.fired and r.ok)]
+    assert not bad, bad

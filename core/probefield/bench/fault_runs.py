@@ -1,10 +1,10 @@
-"""A real run in the simulator with one fault injected into one interaction of its mode.
+"""Real runs in the simulator with faults injected into chosen interactions of the mode.
 
 The mode's parts are wrapped by the SDK's `FaultInjector` (the kit's own, so the matrix
-and a mode author's conformance check try the same faults), the fault goes off in
-interaction `on_interaction`, and the record says what the host made of it: the failed
-interaction's reason, whether the run went on to its end, and whether the interaction
-after it succeeded (the arm got back, the sensor guard was not blocked by a hung read).
+and a mode author's conformance check try the same faults); each fault goes off in its
+own interaction, and the record says what the host made of it: the failed interaction's
+reason, whether the run went on to its end, and whether the interaction after it
+succeeded (the arm got back, the sensor guard was not blocked by a hung read).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from probefield_sdk.testing.faults import FAULTS, FaultInjector, MidMotion
 SCENE_OF_MODE = {"poke": "tiny-test", "spectro": "tiny-test", "push": "push-heavy-box"}
 #: The sensor timeout (s) of a faulty run, so a hung read costs half a second, not ten.
 RUN_TIMEOUT_S = 0.5
-#: A short run: the fault in interaction 2 of 3, the scan and training cut to seconds.
+#: A short run: the scan and training cut to seconds (the map's quality is not the point).
 SHORT_RUN = {
     "interactions": 3, "scan.geometry_s": 8.0, "scan.views": 6,
     "training.per_interaction_s": 0.5, "training.steps_per_second": 30.0,
@@ -38,6 +38,8 @@ class FaultRun:
     fault: str
     mode: str
     scene: str
+    #: The interaction (1-based) the fault was armed for.
+    interaction: int
     expected: str
     #: The reason recorded for the interaction the fault went off in (None: it succeeded).
     reason: str | None
@@ -103,20 +105,35 @@ def run_with_faults(out: Path, mode: str, faults: Mapping[int, str], *,
     return metrics, RunRecord.open(out).interactions(), injectors
 
 
-def fault_run(out: Path, mode: str, fault: str, *, on_interaction: int = 2,
-              timeout_s: float = RUN_TIMEOUT_S, **overrides: Any) -> FaultRun:
-    """One cell of the matrix: `fault` in interaction `on_interaction` of a short run."""
+def schedule(faults: list[str]) -> dict[int, str]:
+    """Interaction -> fault: every other interaction from the 2nd, so each faulty one is
+    preceded and followed by a clean one."""
+    return {2 * (n + 1): fault for n, fault in enumerate(faults)}
+
+
+def fault_matrix_run(out: Path, mode: str, faults: list[str] | None = None, *,
+                     timeout_s: float = RUN_TIMEOUT_S, **overrides: Any) -> list[FaultRun]:
+    """One run of `mode` with each of `faults` (default: all of `FAULTS`) in its own
+    interaction (`schedule`), and one clean interaction after the last; a row per fault."""
+    faults = list(FAULTS) if faults is None else faults
+    planned = schedule(faults)
     started = time.perf_counter()
-    metrics, entries, injectors = run_with_faults(out, mode, {on_interaction: fault},
-                                                  timeout_s=timeout_s, **overrides)
-    faulty = entries[on_interaction - 1] if len(entries) >= on_interaction else None
-    after = entries[on_interaction] if len(entries) > on_interaction else None
-    return FaultRun(
-        fault=fault, mode=mode, expected=FAULTS[fault].reason,
-        scene=str(overrides.get("scene", SCENE_OF_MODE.get(mode, "tiny-test"))),
-        reason=None if faulty is None or faulty.success else faulty.reason,
-        message=None if faulty is None else faulty.message,
-        status=str(metrics.get("status")), interactions=len(entries),
-        next_succeeded=None if after is None else bool(after.success),
-        fired=sum(i.fired for i in injectors), wall_s=time.perf_counter() - started,
-    )
+    metrics, entries, injectors = run_with_faults(
+        out, mode, planned, timeout_s=timeout_s,
+        **{**SHORT_RUN, "interactions": 2 * len(faults) + 1, **overrides})
+    wall_s = time.perf_counter() - started
+    scene = str(overrides.get("scene", SCENE_OF_MODE.get(mode, "tiny-test")))
+    rows = []
+    for (interaction, fault), injector in zip(sorted(planned.items()), injectors, strict=True):
+        faulty = entries[interaction - 1] if len(entries) >= interaction else None
+        after = entries[interaction] if len(entries) > interaction else None
+        rows.append(FaultRun(
+            fault=fault, mode=mode, scene=scene, interaction=interaction,
+            expected=FAULTS[fault].reason,
+            reason=None if faulty is None or faulty.success else faulty.reason,
+            message=None if faulty is None else faulty.message,
+            status=str(metrics.get("status")), interactions=len(entries),
+            next_succeeded=None if after is None else bool(after.success),
+            fired=injector.fired, wall_s=wall_s,
+        ))
+    return rows
