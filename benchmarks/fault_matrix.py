@@ -1,6 +1,6 @@
 """Fault matrix: every fault of a mode's parts x every built-in mode, in the simulator.
 
-    python benchmarks/fault_matrix.py [--modes poke spectro push] [--faults ...]
+    python benchmarks/fault_matrix.py [--modes poke spectro push] [--faults ...] [--jobs 3]
                                       [--json docs/results/fault_matrix.json]
 
 One short run per mode (poke and spectro on tiny-test, push on push-heavy-box; the scan
@@ -16,10 +16,12 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import multiprocessing
 import platform
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from probefield.bench.fault_runs import SCENE_OF_MODE, FaultRun, fault_matrix_run
@@ -50,16 +52,24 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None,
                         help="write the matrix here (docs/results/fault_matrix.json)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="modes run at once, a process each (default 1)")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     runs: list[FaultRun] = []
     started = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        for mode in args.modes:
-            rows = fault_matrix_run(Path(tmp) / mode, mode, args.faults, seed=args.seed)
-            runs += rows
-            print(f"{mode}: {sum(r.ok for r in rows)}/{len(rows)} cells pass in "
-                  f"{rows[0].wall_s:.0f} s", flush=True)
+        # a process per mode: the runs are independent, and spawned (not forked) so each
+        # starts its own simulator and torch
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=args.jobs, mp_context=context) as pool:
+            futures = {mode: pool.submit(fault_matrix_run, Path(tmp) / mode, mode,
+                                         args.faults, seed=args.seed) for mode in args.modes}
+            for mode, future in futures.items():
+                rows = future.result()
+                runs += rows
+                print(f"{mode}: {sum(r.ok for r in rows)}/{len(rows)} cells pass in "
+                      f"{rows[0].wall_s:.0f} s", flush=True)
     print()
     print(table(runs))
     passed = sum(r.ok for r in runs)
