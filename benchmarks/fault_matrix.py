@@ -3,10 +3,11 @@
     python benchmarks/fault_matrix.py [--modes poke spectro push] [--faults ...] [--jobs 3]
                                       [--json docs/results/fault_matrix.json]
 
-One short run per mode (poke and spectro on tiny-test, push on push-heavy-box; the scan
-and training cut to seconds, a sensor timeout of 0.5 s) with every fault of the SDK kit's
-`FAULTS`, injected by its `FaultInjector`, each in its own interaction: 2, 4, ..., 18,
-with a clean interaction before and after each, 19 in all. A cell passes when its
+Short runs (poke and spectro on tiny-test, push on push-heavy-box; the scan and training
+cut to seconds, a sensor timeout of 0.5 s) with the faults of the SDK kit's `FAULTS`,
+injected by its `FaultInjector`, each in its own interaction: 2, 4, ..., with a clean
+interaction before and after each. Poke and spectro take all nine in one run of 19
+interactions; push two per run (`FAULTS_PER_RUN`: its scene has few targets). A cell passes when its
 interaction is recorded with the fault's reason, the run finishes, and the interaction
 after it succeeds. Bar (issue 23): every cell.
 """
@@ -24,7 +25,12 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from probefield.bench.fault_runs import SCENE_OF_MODE, FaultRun, fault_matrix_run
+from probefield.bench.fault_runs import (
+    SCENE_OF_MODE,
+    FaultRun,
+    fault_batches,
+    fault_matrix_run,
+)
 from probefield_sdk.testing.faults import FAULTS
 
 COLUMNS = ("fault", "mode", "interaction", "expected", "reason recorded", "run status",
@@ -45,6 +51,22 @@ def table(runs: list[FaultRun]) -> str:
     return "\n".join(lines)
 
 
+def write_json(path: Path, runs: list[FaultRun], *, update: bool, seed: int) -> None:
+    """The matrix as JSON; with `update`, this invocation's modes replace theirs in `path`."""
+    command = "python " + " ".join(sys.argv)
+    rows, commands = [r.as_dict() for r in runs], [command]
+    if update and path.exists():
+        old = json.loads(path.read_text())
+        modes = {r.mode for r in runs}
+        rows = [r for r in old["runs"] if r["mode"] not in modes] + rows
+        commands = [*old.get("commands", []), command]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({
+        "commands": commands, "seed": seed, "machine": platform.platform(),
+        "passed": sum(r["ok"] for r in rows), "cells": len(rows), "runs": rows,
+    }, indent=1) + "\n")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--modes", nargs="+", default=list(SCENE_OF_MODE))
@@ -53,7 +75,9 @@ def main() -> int:
                         help="write the matrix here (docs/results/fault_matrix.json)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=1,
-                        help="modes run at once, a process each (default 1)")
+                        help="runs at once, a process each (default 1)")
+    parser.add_argument("--update", action="store_true",
+                        help="replace only this invocation's modes in an existing --json")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     runs: list[FaultRun] = []
@@ -63,9 +87,11 @@ def main() -> int:
         # starts its own simulator and torch
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=args.jobs, mp_context=context) as pool:
-            futures = {mode: pool.submit(fault_matrix_run, Path(tmp) / mode, mode,
-                                         args.faults, seed=args.seed) for mode in args.modes}
-            for mode, future in futures.items():
+            futures = [(mode, pool.submit(fault_matrix_run, Path(tmp) / f"{mode}-{n}", mode,
+                                          batch, seed=args.seed))
+                       for mode in args.modes
+                       for n, batch in enumerate(fault_batches(mode, args.faults))]
+            for mode, future in futures:
                 rows = future.result()
                 runs += rows
                 print(f"{mode}: {sum(r.ok for r in rows)}/{len(rows)} cells pass in "
@@ -75,13 +101,7 @@ def main() -> int:
     passed = sum(r.ok for r in runs)
     print(f"\n{passed}/{len(runs)} cells pass; {time.perf_counter() - started:.0f} s")
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({
-            "command": "python " + " ".join(sys.argv), "seed": args.seed,
-            "machine": platform.platform(), "passed": passed, "cells": len(runs),
-            "wall_s": {r.mode: round(r.wall_s, 1) for r in runs},
-            "runs": [r.as_dict() for r in runs],
-        }, indent=1) + "\n")
+        write_json(args.json, runs, update=args.update, seed=args.seed)
     return 0 if passed == len(runs) else 1
 
 

@@ -41,9 +41,10 @@ def test_a_hang_a_wrong_shape_and_a_raise_mid_motion_are_recorded_and_the_run_go
 @pytest.mark.parametrize("mode", list(SCENE_OF_MODE))
 def test_every_fault_of_the_matrix_is_recorded_and_the_run_goes_on(tmp_path, mode):
     """`benchmarks/fault_matrix.py`, one mode per test: every fault in one run."""
-    from probefield.bench.fault_runs import fault_matrix_run
+    from probefield.bench.fault_runs import fault_batches, fault_matrix_run
 
-    rows = fault_matrix_run(tmp_path / "run", mode)
+    rows = [row for n, batch in enumerate(fault_batches(mode))
+            for row in fault_matrix_run(tmp_path / f"run-{n}", mode, batch)]
     assert [r.fault for r in rows] == list(FAULTS)
     bad = [r.as_dict() for r in rows if not (r.fired and r.ok)]
     assert not bad, bad

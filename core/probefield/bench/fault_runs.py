@@ -21,6 +21,10 @@ from probefield_sdk.testing.faults import FAULTS, FaultInjector, MidMotion
 
 #: The scene each built-in mode is tried on: one with ground truth of its property.
 SCENE_OF_MODE = {"poke": "tiny-test", "spectro": "tiny-test", "push": "push-heavy-box"}
+#: Faults per run where a scene offers few targets: a failed interaction masks a disc
+#: around its pixel, and push-heavy-box's pushable face has some twenty selectable pixels,
+#: so a push run ends (`no_target`) after about five interactions.
+FAULTS_PER_RUN = {"push": 2}
 #: The sensor timeout (s) of a faulty run, so a hung read costs half a second, not ten.
 RUN_TIMEOUT_S = 0.5
 #: A short run: the scan and training cut to seconds (the map's quality is not the point).
@@ -109,6 +113,13 @@ def schedule(faults: list[str]) -> dict[int, str]:
     """Interaction -> fault: every other interaction from the 2nd, so each faulty one is
     preceded and followed by a clean one."""
     return {2 * (n + 1): fault for n, fault in enumerate(faults)}
+
+
+def fault_batches(mode: str, faults: list[str] | None = None) -> list[list[str]]:
+    """The faults of `mode` split into runs (`FAULTS_PER_RUN`; all in one by default)."""
+    faults = list(FAULTS) if faults is None else faults
+    size = FAULTS_PER_RUN.get(mode, len(faults)) or 1
+    return [faults[i:i + size] for i in range(0, len(faults), size)]
 
 
 def fault_matrix_run(out: Path, mode: str, faults: list[str] | None = None, *,
