@@ -1,15 +1,16 @@
 """Fault matrix: every fault of a mode's parts x every built-in mode, in the simulator.
 
     python benchmarks/fault_matrix.py [--modes poke spectro push] [--faults ...] [--jobs 3]
-                                      [--json docs/results/fault_matrix.json]
+                                      [--json docs/results/fault_matrix.json [--update]]
+    python benchmarks/fault_matrix.py --show docs/results/fault_matrix.json
 
 Short runs (poke and spectro on tiny-test, push on push-heavy-box; the scan and training
 cut to seconds, a sensor timeout of 0.5 s) with the faults of the SDK kit's `FAULTS`,
 injected by its `FaultInjector`, each in its own interaction: 2, 4, ..., with a clean
 interaction before and after each. Poke and spectro take all nine in one run of 19
-interactions; push two per run (`FAULTS_PER_RUN`: its scene has few targets). A cell passes when its
-interaction is recorded with the fault's reason, the run finishes, and the interaction
-after it succeeds. Bar (issue 23): every cell.
+interactions; push two per run (`FAULTS_PER_RUN`: its scene has few targets). A cell
+passes when its interaction is recorded with the fault's reason, the run finishes, and
+the interaction after it succeeds. Bar (issue 23): every cell.
 """
 
 from __future__ import annotations
@@ -78,7 +79,15 @@ def main() -> int:
                         help="runs at once, a process each (default 1)")
     parser.add_argument("--update", action="store_true",
                         help="replace only this invocation's modes in an existing --json")
+    parser.add_argument("--show", type=Path, default=None,
+                        help="print the table of a matrix written before, run nothing")
     args = parser.parse_args()
+    if args.show is not None:
+        stored = json.loads(args.show.read_text())
+        shown = [FaultRun(**{k: v for k, v in r.items() if k != "ok"}) for r in stored["runs"]]
+        print(table(shown))
+        print(f"\n{stored['passed']}/{stored['cells']} cells pass")
+        return 0 if stored["passed"] == stored["cells"] else 1
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     runs: list[FaultRun] = []
     started = time.perf_counter()
