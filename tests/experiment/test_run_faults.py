@@ -84,16 +84,38 @@ def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
         replayed.append([e.point for e in entries])
         return replay(trainer, views, modes, entries)
 
+    from probefield.experiment.survey import Survey
+    from probefield.sim.ground_truth import pixel_owners
+
+    scans = []  # (interaction view's joints, its pixel owners, its share of arm pixels)
+    keep_scan = Survey.scan_and_fit
+
+    def scan_and_fit(self, state, refit_s=None):
+        keep_scan(self, state, refit_s)
+        first = state.views[0]
+        owners = pixel_owners(first.frame.segmentation, backends[0].world.geom_owner)
+        scans.append((first.q.copy(), owners, first.robot_fraction))
+
     replay = scene_changes.replay_labels
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(session_module.RunSession, "_backend", keep)
         patch.setattr(scene_changes, "replay_labels", spy)
+        patch.setattr(Survey, "scan_and_fit", scan_and_fit)
         metrics, _ = small_run(tmp_path / "run", interactions=3, on_event=on_event)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert metrics["rescans"] == 1
     assert [e.disturbance for e in entries] == [False, True, False]
     # the re-scan put back the readings so far, the one it followed included
     assert replayed == [[e.point for e in entries[:2]]]
+    # and it sees, and scores, the scene as the first scan did: the same interaction
+    # view, every object the first saw, as much of the scene, no more of the arm
+    (q0, before, arm0), (q1, after, arm1) = scans
+    np.testing.assert_allclose(q1, q0, atol=1e-6)
+    objects = set(np.unique(before[before >= 0]).tolist())
+    assert objects and objects <= set(np.unique(after[after >= 0]).tolist())
+    scene_px = lambda owners: int(((owners >= 0) | (owners == -2)).sum())  # noqa: E731
+    assert scene_px(after) >= 0.9 * scene_px(before)
+    assert arm1 <= arm0 + 0.02
 
 
 class _NoWrenchRobot:

@@ -5,7 +5,6 @@ and the motion count land in metrics.json."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 import trimesh
 from small_runs import small_run
 
@@ -50,7 +49,10 @@ def test_no_checked_way_back_stops_the_run_as_stuck_and_resume_goes_on(tmp_path,
     assert stuck.success and stuck.label is not None  # the reading is not lost
     # the arm stayed where the shelf caught it: nothing moved it unchecked
     np.testing.assert_allclose(backends[0].joint_positions(), where[0], atol=0.02)
-    assert metrics["motions"]["unplanned"] == 0
+    assert metrics["motions"]["unplanned"] == 0 and metrics["motions"]["executed"] > 0
+    # the simulator's contact log: nothing touched on the way (the shelf is the planner's)
+    contacts = metrics["contacts"]
+    assert contacts["over_5n"] == 0 and contacts["count"] == len(contacts["events"])
 
     resumed = RunSession.prepare(resume=tmp_path / "run").run()
     assert resumed["status"] == "finished"
@@ -58,15 +60,3 @@ def test_no_checked_way_back_stops_the_run_as_stuck_and_resume_goes_on(tmp_path,
     assert [e.index for e in after] == [1, 2]
     assert resumed["motions"]["unplanned"] == 0
     assert resumed["motions"]["executed"] > metrics["motions"]["executed"]
-
-
-@pytest.mark.parametrize("field", ["contacts", "motions"])
-def test_a_simulated_run_reports_its_transfer_contacts_and_motions(small_record, field):
-    metrics, _ = small_record
-    assert field in metrics
-    if field == "contacts":
-        assert metrics["contacts"]["over_5n"] == 0
-        assert metrics["contacts"]["count"] == len(metrics["contacts"]["events"])
-    else:
-        motions = metrics["motions"]
-        assert motions["executed"] > 0 and motions["unplanned"] == 0
