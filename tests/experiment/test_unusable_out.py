@@ -149,6 +149,7 @@ def test_a_small_real_disk_is_refused_before_the_scan(tmp_path):
     assert f"{mount}/run" in refusal and "MiB free" in refusal, refusal
 
 
+@pytest.mark.slow  # a run and its resume: the refusals above are the default suite's part
 @needs_unshare
 def test_a_disk_that_fills_mid_run_leaves_a_consistent_resumable_record(tmp_path):
     """Another process fills the disk after the first interaction: the run stops with the
