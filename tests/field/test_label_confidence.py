@@ -16,6 +16,7 @@ import threading
 import numpy as np
 import pytest
 import torch
+from tiny_views import capture_tiny_test, intrinsics
 
 from probefield.camera.scan_view import ScanView, measured_point
 from probefield.experiment.label_placement import anchor
@@ -24,9 +25,6 @@ from probefield.field.config import preset
 from probefield.field.heads import HeadSpec
 from probefield.field.trainer import FieldTrainer
 from probefield.field.views import render_view
-from probefield.plugin_host import shared_registry
-from probefield.sim.factory import make_sim_robot
-from probefield.sim.ground_truth import pixel_owners
 
 CLASSES = ("table", "soft", "rigid")
 STEPS = 150
@@ -34,17 +32,7 @@ STEPS = 150
 
 @pytest.fixture(scope="module")
 def scene():
-    robot = make_sim_robot("tiny-test", seed=0, registry=shared_registry())
-    frames = [robot.capture(c) for c in robot.world.view_cameras[:2]]
-    truth = [robot.ground_truth(f)["rigidity"] for f in frames]
-    owner = [pixel_owners(f.segmentation, robot.world.geom_owner) for f in frames]
-    robot.close()
-    return frames, truth, owner
-
-
-def intrinsics(frame) -> tuple[float, float, float, float]:
-    k = frame.intrinsics
-    return (k.fx, k.fy, k.cx, k.cy)
+    return capture_tiny_test()
 
 
 def centre(mask: np.ndarray) -> tuple[int, int]:
