@@ -1,13 +1,18 @@
 """Which re-scanned view becomes the interaction view (targets are chosen and the map is
-scored in it)."""
+scored in it), and how the arm gets back to it when the planner finds no direct way."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from probefield.camera.rgbd import Intrinsics, RGBDFrame
 from probefield.camera.scan_view import ScanView
+from probefield.experiment.run_state import RunState
 from probefield.experiment.scan import interaction_view_first
+from probefield.experiment.scene_changes import SceneUpdate
+from probefield.maps.table_model import TableModel
+from probefield.motion.planner import PlanningFailed
 
 
 def view(q: float, robot_fraction: float, valid: float = 1.0) -> ScanView:
@@ -28,3 +33,35 @@ def test_without_it_the_view_that_sees_least_of_the_arm_and_most_of_the_scene() 
     views = [view(1, 0.4), view(2, 0.05, valid=0.5), view(3, 0.05, valid=0.9)]
     ordered = interaction_view_first(views, np.full(7, 9.0))
     assert [v.keyframe for v in ordered] == [3, 1, 2]
+
+
+class _Planner:
+    """Plans between named poses; the pairs in `blocked` have no checked transfer."""
+
+    def __init__(self, start: float, blocked: set[tuple[float, float]]) -> None:
+        self.at, self.blocked, self.moves = start, blocked, []
+
+    def move_joints(self, goal) -> None:
+        to = float(np.asarray(goal)[0])
+        if (self.at, to) in self.blocked:
+            raise PlanningFailed("collision", f"no transfer {self.at} -> {to}")
+        self.moves.append(to)
+        self.at = to
+
+
+def _return(planner: _Planner, views: list[ScanView]) -> None:
+    state = RunState(table=TableModel(0.0), first_view_only=True, views=views)
+    SceneUpdate(None, planner, None, None, [], None, None, print).return_to_view(state)
+
+
+def test_no_way_back_from_here_goes_by_way_of_another_scan_view() -> None:
+    planner = _Planner(start=9.0, blocked={(9.0, 0.0), (9.0, 1.0)})
+    _return(planner, [view(0, 0.0), view(1, 0.0), view(2, 0.0)])
+    assert planner.moves == [2.0, 0.0] and planner.at == 0.0
+
+
+def test_with_no_way_at_all_the_arm_is_left_where_it_is() -> None:
+    planner = _Planner(start=9.0, blocked={(9.0, 0.0), (9.0, 1.0), (9.0, 2.0)})
+    with pytest.raises(PlanningFailed):
+        _return(planner, [view(0, 0.0), view(1, 0.0), view(2, 0.0)])
+    assert planner.moves == [] and planner.at == 9.0

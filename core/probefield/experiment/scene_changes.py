@@ -25,7 +25,7 @@ from probefield.feasibility.mask import QueryMask
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.motion.planner import PlanningFailed
+from probefield.motion.planner import NO_CLEAR_PATH, PlanningFailed
 from probefield.record.interaction import Interaction
 from probefield_sdk import MotionFailed
 
@@ -49,20 +49,35 @@ class SceneUpdate:
         """Back to the interaction view by a checked transfer against the table and the
         field's mesh; from a contact the tool first retracts along its axis (the planner).
 
-        There is no unchecked fallback: a refusal (`PlanningFailed`, reason
-        `no_clear_path` or `collision`) leaves the arm where it is, and the loop ends the
-        run as `stuck`. A backend that stops a planned motion on an unexpected contact
-        leaves the arm in that contact: one more planned try starts from there, retracting
-        first.
+        When the planner finds no transfer from here, the other scan views, poses the arm
+        reached clear of everything, serve as vias: a checked transfer to one, then from
+        it to the view. There is no unchecked fallback: when nothing is found (or the arm
+        cannot leave a contact, `no_clear_path`) the arm stays where it is, and the loop
+        ends the run as `stuck`. A backend that stops a planned motion on an unexpected
+        contact leaves the arm in that contact: one more planned try starts from there,
+        retracting first.
         """
         goal = state.views[0].q
         try:
             self.robot.move_joints(goal)
-        except PlanningFailed:
-            raise
+            return
+        except PlanningFailed as exc:
+            if exc.reason == NO_CLEAR_PATH:
+                raise
+            refused = exc
         except MotionFailed as exc:
             log.warning("return to the view stopped (%s); planning again from here", exc)
             self.robot.move_joints(goal)
+            return
+        for via in state.views[1:]:
+            try:
+                self.robot.move_joints(via.q)
+                self.robot.move_joints(goal)
+            except PlanningFailed:
+                continue
+            log.info("back to the view by way of scan view %d (%s)", via.keyframe, refused)
+            return
+        raise refused
 
     def look_again(self, state: RunState, mode: ActiveMode, latest: Interaction) -> bool:
         """Capture the interaction view again: a new keyframe after a scene change, else
