@@ -182,7 +182,7 @@ def _vias_from(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
 
 
 def _escape_contact(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
-                    kinematics: ArmKinematics | None = None) -> tuple[NDArray, list[NDArray]]:
+                    kinematics: ArmKinematics) -> tuple[NDArray, list[NDArray]]:
     """(where planning starts, waypoints to get there) when the tool starts in contact.
 
     After a press or a push the tool touches (or nearly touches) the object or the table,
@@ -198,9 +198,6 @@ def _escape_contact(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
     if world.in_collision(q0, allowed=TOOL_LINKS):
         raise PlanningFailed(NO_CLEAR_PATH, "the arm (not only its tool) is in contact: it "
                              "stays where it is")
-    if kinematics is None:
-        raise PlanningFailed(NO_CLEAR_PATH, "the tool is in contact and no kinematics was "
-                             "given to retract it")
     for path in _escape_paths(q0, s, kinematics):
         free = ~world.in_collision_batch(path, margin=s.margin_m)
         tool_only = ~world.in_collision_batch(path, allowed=TOOL_LINKS)
