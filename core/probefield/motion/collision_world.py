@@ -47,8 +47,10 @@ log = logging.getLogger(__name__)
 TABLE = "table"
 #: Links of the tool that touch or hover close over what the robot measures.
 TOOL_LINKS = frozenset({"poke_tip", "spectrometer", "thermometer", "wrist_camera"})
-#: Their clearance is capped at this: a spectrometer reads 5.5 cm from a surface, where the
-#: probe tip passes within a centimetre of it by design. The arm keeps the full margin.
+#: Their clearance is capped at this by default: a spectrometer reads 5.5 cm from a surface,
+#: where the probe tip passes within a centimetre of it by design. The arm keeps the full
+#: margin; the planner asks for the full margin for the tool too (`tool_margin`) except on
+#: the straight stretches along the tool axis into and out of such a pose.
 TOOL_MARGIN_M = 0.004
 
 
@@ -136,7 +138,7 @@ class CollisionWorld:
         self.radii = np.array([c.radius for c in self.capsules])
         self.tool_margin = float(tool_margin)
         self._is_tool = np.isin(self.links, list(TOOL_LINKS))
-        self._objects: dict[float, list[fcl.CollisionObject]] = {}
+        self._objects: dict[tuple[float, float], list[fcl.CollisionObject]] = {}
         self._obstacles: dict[str, _Obstacle] = {}
         self._env_masks: dict[tuple[str, frozenset[str]], NDArray[np.bool_]] = {}
         if table is not None:
@@ -174,16 +176,20 @@ class CollisionWorld:
         """Names of the obstacles in the world."""
         return tuple(self._obstacles)
 
-    def _margins(self, margin: float) -> NDArray[np.float64]:
-        """Per capsule clearance: `margin`, but at most `tool_margin` for the tool links."""
-        return np.where(self._is_tool, min(margin, self.tool_margin), margin)
+    def _margins(self, margin: float, tool_margin: float | None = None) -> NDArray[np.float64]:
+        """Per capsule clearance: `margin`, but at most `tool_margin` (default: the world's
+        cap) for the tool links."""
+        cap = self.tool_margin if tool_margin is None else tool_margin
+        return np.where(self._is_tool, min(margin, cap), margin)
 
-    def _fcl_capsules(self, margin: float) -> list[fcl.CollisionObject]:
-        """FCL objects of the capsules inflated by their margins, cached per margin."""
-        key = round(margin, 6)
+    def _fcl_capsules(self, margin: float, tool_margin: float | None = None
+                      ) -> list[fcl.CollisionObject]:
+        """FCL objects of the capsules inflated by their margins, cached per margin pair."""
+        margins = self._margins(margin, tool_margin)
+        key = (round(margin, 6), round(float(margins[self._is_tool].max(initial=0.0)), 6))
         if key not in self._objects:
             objects = []
-            for capsule, grow in zip(self.capsules, self._margins(margin), strict=True):
+            for capsule, grow in zip(self.capsules, margins, strict=True):
                 radius = capsule.radius + grow
                 geometry = (fcl.Capsule(radius, capsule.length) if capsule.length > 1e-9
                             else fcl.Sphere(radius))
@@ -277,19 +283,20 @@ class CollisionWorld:
         q: ArrayOrTensor,
         allowed: frozenset[str] | set[str] = frozenset(),
         margin: float = 0.0,
+        tool_margin: float | None = None,
     ) -> Bool[np.ndarray, " n"]:
         """Whether each configuration collides; capsules grow by `margin` [m] for the
-        environment (a clearance; at most `tool_margin` for the tool links), while
-        self-collision uses the true radii."""
+        environment (a clearance; for the tool links at most `tool_margin`, by default the
+        world's cap), while self-collision uses the true radii."""
         allowed = frozenset(allowed)
         frames, p0, p1 = self._placed(q)
         hit = (self._pair_gaps(p0, p1, self.self_pairs) < 0.0).any(axis=1)
         if not self._obstacles:
             return hit
-        radius = self.radii + self._margins(margin)
+        radius = self.radii + self._margins(margin, tool_margin)
         lo = np.minimum(p0, p1) - radius[:, None]  # (N, C, 3)
         hi = np.maximum(p0, p1) + radius[:, None]
-        objects = self._fcl_capsules(margin)
+        objects = self._fcl_capsules(margin, tool_margin)
         request = fcl.CollisionRequest()
         for obstacle in self._obstacles.values():
             near = ((lo <= obstacle.hi).all(-1) & (hi >= obstacle.lo).all(-1)
@@ -304,9 +311,10 @@ class CollisionWorld:
         return hit
 
     def in_collision(self, q: ArrayOrTensor, allowed: frozenset[str] | set[str] = frozenset(),
-                     margin: float = 0.0) -> bool:
+                     margin: float = 0.0, tool_margin: float | None = None) -> bool:
         """Whether one configuration (7,) collides (see `in_collision_batch`)."""
-        return bool(self.in_collision_batch(np.asarray(q)[None], allowed, margin)[0])
+        return bool(self.in_collision_batch(np.asarray(q)[None], allowed, margin,
+                                            tool_margin)[0])
 
     def min_distance(self, q: ArrayOrTensor,
                      allowed: frozenset[str] | set[str] = frozenset()) -> float:
@@ -337,7 +345,8 @@ class CollisionWorld:
         return a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
 
     def swept(self, q_from: ArrayOrTensor, q_to: ArrayOrTensor, max_step_rad: float = 0.05,
-              margin: float = 0.0) -> Float[np.ndarray, "steps dof"]:
+              margin: float = 0.0, tool_margin: float | None = None
+              ) -> Float[np.ndarray, "steps dof"]:
         """Waypoints of the straight joint path, ends included, dense enough that between
         two consecutive ones no capsule moves more than its radius plus its `margin`.
 
@@ -351,7 +360,7 @@ class CollisionWorld:
         _, p0, p1 = self._placed(coarse)
         moved = np.maximum(np.linalg.norm(np.diff(p0, axis=0), axis=-1),
                            np.linalg.norm(np.diff(p1, axis=0), axis=-1))  # (N-1, C)
-        reach = self.radii + self._margins(margin)
+        reach = self.radii + self._margins(margin, tool_margin)
         splits = np.maximum(1, np.ceil((moved / reach).max(axis=1))).astype(int)
         parts = [coarse[:1]]
         for k, a, b in zip(splits, coarse[:-1], coarse[1:], strict=True):
@@ -365,9 +374,10 @@ class CollisionWorld:
         max_step_rad: float = 0.05,
         margin: float = 0.01,
         allowed: frozenset[str] | set[str] = frozenset(),
+        tool_margin: float | None = None,
     ) -> bool:
         """Whether the straight joint path collides anywhere along its swept volume
-        (`swept`), with `margin` [m] of clearance to the environment; all waypoints go
-        through one batched check."""
-        waypoints = self.swept(q_from, q_to, max_step_rad, margin)
-        return bool(self.in_collision_batch(waypoints, allowed, margin).any())
+        (`swept`), with `margin` [m] of clearance to the environment (`tool_margin` as in
+        `in_collision_batch`); all waypoints go through one batched check."""
+        waypoints = self.swept(q_from, q_to, max_step_rad, margin, tool_margin)
+        return bool(self.in_collision_batch(waypoints, allowed, margin, tool_margin).any())

@@ -12,11 +12,15 @@ collision check, in which the tool links may touch the scene (they are meant to)
 runs the act path back to the pre-contact pose.
 
 A path flagged in collision is never returned: every returned transfer segment was checked by
-`CollisionWorld.path_collides` (swept densely, see there) and found free. A transfer that
-starts in contact (after a press or a push) first retracts the tool along its own axis, the
-way it came in, and is planned from where it is clear; when neither that nor a lift clears
-the contact, or no free transfer exists, planning refuses with reason `no_clear_path` and the
-arm stays where it is. Nothing here ever falls back to an unchecked motion.
+`CollisionWorld.path_collides` (swept densely, see there) and found free. Transfers keep the
+arm's full margin with every link, the tool's included; only close to a surface, where a
+reading or a press happens, does the tool get its capped clearance, and there it moves only
+along its own axis: a transfer into a pose near a surface ends with a straight approach
+along the tool axis, and one that starts near or in contact (after a reading, a press or a
+push) first retracts the tool `RETRACT_M` along its axis, the way it came in. When neither
+that nor a lift clears a contact, or no free transfer exists, planning refuses with reason
+`no_clear_path` and the arm stays where it is. Nothing here ever falls back to an
+unchecked motion.
 """
 
 from __future__ import annotations
@@ -43,6 +47,11 @@ LIFT_FRAME = "poke_tip"
 RETRACT_M = 0.08
 #: How far the tool rises straight up to leave a contact the retract cannot leave.
 ESCAPE_LIFT_M = 0.08
+#: How far back along the tool axis the straight last stretch into a goal near a surface
+#: starts: further than a reading's standoff, so that it begins clear by the full margin.
+APPROACH_M = 0.06
+#: Straight joint segments a Cartesian stretch along the tool axis is executed in.
+AXIS_SEGMENTS = 4
 #: The reason of a transfer that found no checked way: the arm stays where it is.
 NO_CLEAR_PATH = "no_clear_path"
 
@@ -143,10 +152,10 @@ def plan_transfer(
             else _solve(kinematics, pose.matrix, q0, tool))
     if goal is None:
         raise PlanningFailed("no_ik", f"{tool} pose at {np.round(pose.position, 3)} unreachable")
-    start, escape = _escape_contact(world, q0, s, kinematics)
+    start, departure = _depart(world, q0, s, kinematics)
     if world.in_collision(goal, margin=s.margin_m):
         raise PlanningFailed("collision", f"{tool} at {np.round(pose.position, 3)} collides")
-    return [*escape, *_vias_from(kinematics, world, start, goal, tool, s, bool(escape)), goal]
+    return [*departure, *_travel_to(kinematics, world, start, goal, tool, s, bool(departure))]
 
 
 def plan_joint_path(
@@ -161,49 +170,119 @@ def plan_joint_path(
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
     q_goal = _numpy(goal).reshape(-1)
-    start, escape = _escape_contact(world, q0, s, kinematics)
+    start, departure = _depart(world, q0, s, kinematics)
     if world.in_collision(q_goal, margin=s.margin_m):
         raise PlanningFailed("collision", "the joint goal collides")
-    return [*escape, *_vias_from(kinematics, world, start, q_goal, LIFT_FRAME, s,
-                                 bool(escape)), q_goal]
+    return [*departure, *_travel_to(kinematics, world, start, q_goal, LIFT_FRAME, s,
+                                    bool(departure))]
 
 
-def _vias_from(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
-               goal: NDArray, tool: str, s: PlannerSettings, left_contact: bool
+def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
+               goal: NDArray, tool: str, s: PlannerSettings, departed: bool
                ) -> list[NDArray]:
-    """`_transfer_vias`, where a refusal after leaving a contact is `no_clear_path`: the
-    arm, still at the contact, has no checked way anywhere from there."""
-    try:
-        return _transfer_vias(kinematics, world, start, goal, tool, s)
-    except PlanningFailed as exc:
-        if not left_contact:
-            raise
-        raise PlanningFailed(NO_CLEAR_PATH, f"{exc} after leaving the contact") from exc
+    """The vias and the goal of a transfer from `start` (free of contact).
+
+    The tool links travel with the arm's full margin; only the last stretch into a goal
+    near a surface (`_final_approach`, straight along the tool axis) uses the tool's capped
+    clearance. When no transfer keeps the full margin, one that keeps the tool's cap (as
+    close as a reading pose itself) is taken: still checked, only closer. A refusal after
+    a departure from a contact is `no_clear_path`: the arm, still close to what it touched,
+    has no checked way anywhere from there.
+    """
+    approach = _final_approach(kinematics, world, goal, s)
+    tries = [(approach, s.margin_m), (approach, None)]
+    if len(approach) > 1:
+        tries.append(([goal], None))
+    refused: PlanningFailed | None = None
+    for ending, tool_margin in tries:
+        try:
+            vias = _transfer_vias(kinematics, world, start, ending[0], tool, s, tool_margin)
+        except PlanningFailed as exc:
+            refused = exc
+            continue
+        return [*vias, *ending]
+    assert refused is not None
+    if not departed:
+        raise refused
+    raise PlanningFailed(NO_CLEAR_PATH, f"{refused} after leaving the contact") from refused
 
 
-def _escape_contact(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
-                    kinematics: ArmKinematics) -> tuple[NDArray, list[NDArray]]:
-    """(where planning starts, waypoints to get there) when the tool starts in contact.
+def _travel_clear(world: CollisionWorld, q: NDArray, s: PlannerSettings) -> NDArray[np.bool_]:
+    """Which configurations keep the full margin with every link, the tool's included."""
+    return ~world.in_collision_batch(np.atleast_2d(q), margin=s.margin_m, tool_margin=s.margin_m)
+
+
+def _axis_path(kinematics: ArmKinematics, q: NDArray, distance: float, s: PlannerSettings
+               ) -> NDArray:
+    """Joint configurations moving the tool straight back `distance` along its own axis
+    from `q` (first row `q`), by differential IK."""
+    hand = kinematics.link_transforms_numpy(q)[kinematics.frame_index[LIFT_FRAME], 0]
+    back = hand.copy()
+    back[:3, 3] -= distance * hand[:3, 2]  # every tool frame's +z is the tool axis
+    ik = DifferentialIK(kinematics, LIFT_FRAME)
+    return np.concatenate([q[None], ik.cartesian_path(q, back, s.act_steps)])
+
+
+def _few(path: NDArray, segments: int = AXIS_SEGMENTS) -> list[NDArray]:
+    """A few configurations along a fine Cartesian path (its ends included): the robot
+    moves between them in straight joint lines, each one checked."""
+    keep = np.unique(np.linspace(0, len(path) - 1, segments + 1).round().astype(int))
+    return [path[k] for k in keep]
+
+
+def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDArray,
+                    s: PlannerSettings) -> list[NDArray]:
+    """[goal] for a goal clear by the full margin; else the configurations of a straight
+    approach along the tool axis, from `APPROACH_M` back (clear by the full margin) to the
+    goal, each segment checked with the tool's cap.
+
+    A joint-space line into a pose a centimetre over a surface sweeps the tool sideways
+    across whatever is next to it; the field's mesh is least exact at edges, where that
+    sideways sweep grazes. Coming in along the axis, the tool meets only what lies ahead.
+    When no such approach exists, [goal] (the transfer then keeps the tool's cap).
+    """
+    if _travel_clear(world, goal, s)[0]:
+        return [goal]
+    back = _axis_path(kinematics, goal, APPROACH_M, s)[::-1]
+    chain = _few(back)
+    if not _travel_clear(world, chain[0], s)[0] or not _free(world, chain, s):
+        return [goal]
+    return chain
+
+
+def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
+            kinematics: ArmKinematics) -> tuple[NDArray, list[NDArray]]:
+    """(where planning starts, waypoints to get there) when the tool starts near or in
+    contact with something.
 
     After a press or a push the tool touches (or nearly touches) the object or the table,
-    so every path from there "collides". The tool leaves the way it came in: a straight
-    Cartesian retract along its own axis, else straight up (a tool that came in sideways
-    under an overhang). Only the tool links may touch on the way, and only until the first
-    configuration that is free with margin, where planning proper starts. A joint path that
-    drags the touching tool towards the goal is never taken: it sweeps the tool across
-    whatever it touches.
+    so every path from there "collides"; after a reading it hovers a centimetre over the
+    surface. The tool leaves the way it came in: a straight Cartesian retract of
+    `RETRACT_M` along its own axis, else straight up (a tool that came in sideways under an
+    overhang). Only the tool links may touch on the way, only until the first
+    configuration that is free with margin, and the whole retract is taken: where the
+    model first says "clear" is where the mesh is least sure (the tool beside an edge it
+    slid down). A joint path that drags the touching tool towards the goal is never taken:
+    it sweeps the tool across whatever it touches. A tool near (not touching) a surface
+    with no straight way back plans from where it is, with the tool's cap.
     """
-    if not world.in_collision(q0, margin=s.margin_m):
+    if _travel_clear(world, q0, s)[0]:
         return q0, []
-    if world.in_collision(q0, allowed=TOOL_LINKS):
+    touching = world.in_collision(q0, margin=s.margin_m)
+    if touching and world.in_collision(q0, allowed=TOOL_LINKS):
         raise PlanningFailed(NO_CLEAR_PATH, "the arm (not only its tool) is in contact: it "
                              "stays where it is")
     for path in _escape_paths(q0, s, kinematics):
         free = ~world.in_collision_batch(path, margin=s.margin_m)
         tool_only = ~world.in_collision_batch(path, allowed=TOOL_LINKS)
         first = int(np.argmax(free)) if free.any() else len(path)
-        if first < len(path) and tool_only[:first].all():
-            return path[first], list(path[1 : first + 1])
+        if first < len(path) and tool_only[:first].all() and free[first:].all():
+            chain = _few(path)
+            if first == 0 and not _free(world, chain, s):
+                continue  # near, not touching: every segment must keep the cap
+            return path[-1], chain[1:]
+    if not touching:
+        return q0, []
     raise PlanningFailed(NO_CLEAR_PATH, "no way out of the contact: neither retracting the "
                          f"tool {RETRACT_M * 100:.0f} cm along its axis nor lifting it "
                          f"{ESCAPE_LIFT_M * 100:.0f} cm gets it clear")
@@ -213,13 +292,11 @@ def _escape_paths(q0: NDArray, s: PlannerSettings, kinematics: ArmKinematics
                   ) -> list[NDArray]:
     """Straight tool motions out of a contact: back along the tool axis, then up."""
     hand = kinematics.link_transforms_numpy(q0)[kinematics.frame_index[LIFT_FRAME], 0]
-    back = hand.copy()
-    back[:3, 3] -= RETRACT_M * hand[:3, 2]  # every tool frame's +z is the tool axis
     up = hand.copy()
     up[2, 3] += ESCAPE_LIFT_M
     ik = DifferentialIK(kinematics, LIFT_FRAME)
-    return [np.concatenate([q0[None], ik.cartesian_path(q0, pose, s.act_steps)])
-            for pose in (back, up)]
+    return [_axis_path(kinematics, q0, RETRACT_M, s),
+            np.concatenate([q0[None], ik.cartesian_path(q0, up, s.act_steps)])]
 
 
 def _solve(kinematics: ArmKinematics, pose: NDArray, seed: NDArray, tool: str
@@ -228,27 +305,32 @@ def _solve(kinematics: ArmKinematics, pose: NDArray, seed: NDArray, tool: str
     return q[0].double().cpu().numpy() if bool(ok[0]) else None
 
 
-def _free(world: CollisionWorld, chain: list[NDArray], s: PlannerSettings) -> bool:
-    return not any(world.path_collides(a, b, s.max_step_rad, s.margin_m)
+def _free(world: CollisionWorld, chain: list[NDArray], s: PlannerSettings,
+          tool_margin: float | None = None) -> bool:
+    return not any(world.path_collides(a, b, s.max_step_rad, s.margin_m,
+                                       tool_margin=tool_margin)
                    for a, b in itertools.pairwise(chain))
 
 
 def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
-                   q_pre: NDArray, tool: str, s: PlannerSettings) -> list[NDArray]:
+                   q_pre: NDArray, tool: str, s: PlannerSettings,
+                   tool_margin: float | None = None) -> list[NDArray]:
     """Via configurations of a free transfer: none if the straight line is free.
 
     Tries, in order: the straight line; lifting the tool to `safe_height_m` above the start
     and above the target (same orientations); then `random_tries` random vias around the
     midpoint, alone and combined with the lifts. Raises PlanningFailed('collision').
+    `tool_margin` is the tool links' clearance (default: the world's cap).
     """
-    if _free(world, [q0, q_pre], s):
+    if _free(world, [q0, q_pre], s, tool_margin):
         return []
     lifts: list[NDArray] = []
     for q_end in (q0, q_pre):
         pose = kinematics.link_transforms_numpy(q_end)[kinematics.frame_index[tool], 0].copy()
         pose[2, 3] = max(pose[2, 3], s.safe_height_m)
         lifted = _solve(kinematics, pose, q_end, tool)
-        if lifted is not None and not world.in_collision(lifted, margin=s.margin_m):
+        if lifted is not None and not world.in_collision(lifted, margin=s.margin_m,
+                                                         tool_margin=tool_margin):
             lifts.append(lifted)
     candidates: list[list[NDArray]] = [lifts] if lifts else []
     rng = np.random.default_rng(s.seed)
@@ -261,9 +343,10 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
         via = np.clip(centre + s.via_noise_rad * rng.standard_normal(len(q0)), lower, upper)
         candidates.append([via] if not lifts else [lifts[0], via, lifts[-1]])
     for vias in candidates:
-        if any(world.in_collision(v, margin=s.margin_m) for v in vias):
+        if any(world.in_collision(v, margin=s.margin_m, tool_margin=tool_margin)
+               for v in vias):
             continue
-        if _free(world, [q0, *vias, q_pre], s):
+        if _free(world, [q0, *vias, q_pre], s, tool_margin):
             log.debug("transfer found with %d vias", len(vias))
             return vias
     raise PlanningFailed("collision", "no collision-free transfer found")
