@@ -3,6 +3,8 @@ way it came in, and when there is no checked way the planner refuses instead of 
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import torch
@@ -11,6 +13,7 @@ import trimesh
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planner import (
+    APPROACH_M,
     NO_CLEAR_PATH,
     RETRACT_M,
     PlanningFailed,
@@ -72,7 +75,52 @@ def test_a_pressed_tool_backs_off_along_its_axis_before_it_travels(kinematics) -
     # straight back up the tool axis (here: up), no sideways drag along the table
     sideways = np.abs(np.asarray(retract)[:, :2] - start[:2]).max()
     assert sideways < 0.003 and retract[0][2] > start[2]
-    assert retract[-1][2] - start[2] <= RETRACT_M + 1e-3
+    # the whole retract, not only up to where the model first calls the tool clear
+    assert retract[-1][2] - start[2] == pytest.approx(RETRACT_M, abs=2e-3)
+
+
+def test_a_tool_that_slid_down_beside_a_box_backs_off_the_whole_way(kinematics) -> None:
+    """After a poke slid off a box's top edge the tip rests beside the box near the table.
+    The model calls it clear a centimetre up, right beside the edge: a joint line from
+    there to the pre-contact pose above cuts back through the box's corner (a 13-18 N knock
+    in the simulator). The retract goes the whole way up the axis first."""
+    world = CollisionWorld(kinematics)
+    box = trimesh.creation.box((0.1, 0.08, 0.05))
+    box.apply_translation((0.42, -0.18, 0.025))
+    world.add_mesh("box", box)
+    beside = solve(kinematics, [0.3625, -0.18, 0.008])  # tip sphere against table and face
+    pre = Pose.approaching([0.36, -0.18, 0.06], DOWN)
+    path = plan_transfer(kinematics, world, beside, pre, "poke_tip")
+    heights = [tip(kinematics, q)[2, 3] for q in path]
+    start = tip(kinematics, beside)[:3, 3]
+    assert max(heights) - start[2] >= RETRACT_M - 2e-3
+    up = next(k for k, z in enumerate(heights) if z - start[2] >= RETRACT_M - 2e-3)
+    drift = [np.linalg.norm(tip(kinematics, q)[:2, 3] - start[:2]) for q in path[: up + 1]]
+    assert max(drift) < 0.004, "straight up the axis, not sideways towards the corner"
+
+
+def test_a_goal_close_to_a_surface_is_approached_along_the_tool_axis(kinematics) -> None:
+    """A reading pose a centimetre over a box, next to a taller box: the transfer's last
+    stretch comes straight down the tool axis from `APPROACH_M` up, and everything before
+    it keeps the full margin with the tool links too."""
+    world = CollisionWorld(kinematics)
+    low = trimesh.creation.box((0.1, 0.1, 0.05))
+    low.apply_translation((0.5, 0.0, 0.025))
+    tall = trimesh.creation.box((0.06, 0.1, 0.12))
+    tall.apply_translation((0.5, 0.09, 0.06))
+    world.add_mesh("boxes", trimesh.util.concatenate([low, tall]))
+    goal = Pose.approaching([0.5, -0.01, 0.062], DOWN)
+    path = plan_transfer(kinematics, world, READY, goal, "poke_tip")
+    tips = np.array([tip(kinematics, q)[:3, 3] for q in path])
+    straight = [k for k in range(len(tips))
+                if np.linalg.norm(tips[k, :2] - goal.position[:2]) < 0.003]
+    first = straight[0]
+    assert straight == list(range(first, len(tips)))
+    assert tips[first, 2] - goal.position[2] == pytest.approx(APPROACH_M, abs=3e-3)
+    chain = [READY, *path[: first + 1]]
+    assert not any(world.path_collides(a, b, margin=0.01, tool_margin=0.01)
+                   for a, b in itertools.pairwise(chain))
+    assert world.in_collision(path[-1], margin=0.01, tool_margin=0.01)  # the goal is close
 
 
 def test_no_way_out_of_a_contact_is_a_refusal_not_a_blind_move(kinematics) -> None:

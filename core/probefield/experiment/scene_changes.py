@@ -109,6 +109,7 @@ class SceneUpdate:
                              self.survey.simulator)
         self.trainer.single_frame()
         state.views = [fresh]
+        self.survey.keep_clear_of(state, fresh.frame)
         for m in self.modes:
             m.queries = {fresh.keyframe: self.replayed_query(state, fresh, state.entries)}
         self.survey.label_table(state)

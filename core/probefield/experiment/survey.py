@@ -22,6 +22,7 @@ from probefield.experiment.training_budget import TrainingBudget
 from probefield.feasibility.mask import QueryMask
 from probefield.field.geometry import extract_mesh
 from probefield.field.trainer import FieldTrainer
+from probefield.maps.capture_obstacle import capture_obstacle
 from probefield.maps.mesh_box import mesh_box
 from probefield.maps.table_model import TableModel
 from probefield.motion.collision_world import CollisionWorld
@@ -30,6 +31,9 @@ from probefield.robot.backend import SimulatorFacilities
 from probefield.scenes.schema import Scene
 
 log = logging.getLogger(__name__)
+
+#: The planner's obstacle of the latest capture after the robot changed the scene.
+CAPTURE = "capture"
 
 
 class Survey:
@@ -75,6 +79,7 @@ class Survey:
                       else f"fitting geometry ({round(seconds * rate)} steps)")
         self.budget.train(seconds)
         with state.timed("mesh"):
+            self.world.remove(CAPTURE)  # the field is fitted to this very scan
             self.update_mesh(state)
         self.disturbance.calibrate(self.disagreement(state, state.views[0].frame))
 
@@ -98,6 +103,18 @@ class Survey:
         state.mesh = mesh
         self.world.add_mesh("scene", mesh)
         log.info("collision mesh: %d faces", len(mesh.faces))
+
+    def keep_clear_of(self, state: RunState, frame: RGBDFrame) -> None:
+        """The planner also avoids what `frame`, a capture just taken, shows above the
+        table, until the next one replaces it: the field's mesh lags a scene the robot
+        itself changed (a pushed object), the capture does not."""
+        low, high = mesh_box(self.scene, state.views, self.trainer.config.sampling.near, True)
+        mesh = capture_obstacle(frame, low, high)
+        if mesh is None:
+            self.world.remove(CAPTURE)
+            return
+        self.world.add_mesh(CAPTURE, mesh)
+        log.info("capture obstacle: %d faces", len(mesh.faces))
 
     def extract_mesh(self, state: RunState, above_table: bool) -> Any:
         """The field's surface in the box `mesh_box` gives, or None (logged) if it is empty."""
