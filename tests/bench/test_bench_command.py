@@ -29,11 +29,33 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
 
     finished = out / "runs" / "tiny-test-entropy-s0" / "metrics.json"
     stamp = finished.stat().st_mtime_ns
-    again = run_cli("bench", "--scenes", "tiny-test", "--strategies", "entropy,random",
-                    "--seeds", "1", "--interactions", "2", "--no-force", "--baseline-on", "",
-                    "--out", str(out))
+    same = ["bench", "--scenes", "tiny-test", "--strategies", "entropy,random", "--seeds",
+            "1", "--interactions", "2", "--geometry-s", "6", "--train-s", "0.5", "--no-force",
+            "--baseline-on", "", "--out", str(out)]
+    again = run_cli(*same)
     assert again.code == 0
     assert finished.stat().st_mtime_ns == stamp  # finished cells are read back, not rerun
+    assert "2 of 2 cells reused" in again.stdout
+
+
+def test_a_cell_made_by_another_config_is_rerun_not_reused(run_cli, tmp_path):
+    """Reusing an output folder after a change must not report the old results: the cell
+    whose config changed runs again, and its old record is kept aside, not deleted."""
+    out = tmp_path / "bench"
+    first = ["bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds", "1",
+             "--interactions", "1", "--geometry-s", "5", "--train-s", "0.3", "--no-force",
+             "--baseline-on", "", "--out", str(out)]
+    assert run_cli(*first, timeout=600).code == 0
+    cell = out / "runs" / "tiny-test-entropy-s0"
+    before = json.loads((cell / "config.yaml").with_name("metrics.json").read_text())
+    changed = [a if a != "0.3" else "0.4" for a in first]  # training.per_interaction_s
+    again = run_cli(*changed, timeout=600)
+    assert again.code == 0, again.stderr
+    assert "0 of 1 cells reused" in again.stdout and "moved to stale/" in again.stdout
+    assert "per_interaction_s: 0.4" in (cell / "config.yaml").read_text()
+    kept = out / "stale" / "tiny-test-entropy-s0"
+    assert json.loads((kept / "metrics.json").read_text())["wall_s"] == before["wall_s"]
+    assert "per_interaction_s: 0.3" in (kept / "config.yaml").read_text()
 
 
 def test_unknown_scene_or_strategy_exits_2(run_cli, tmp_path):
@@ -102,14 +124,17 @@ def test_the_segment_gap_is_judged_on_the_papers_protocol_and_reports_both_score
 def test_a_cell_that_stopped_by_itself_is_read_back_not_resumed(tmp_path):
     """The segment baseline ends `no_target` after one reading per segment; a second bench
     over the same directory must not resume it (a resumed baseline reads segments again)."""
-    from probefield.bench.grid import run_cells
+    from probefield.bench.cell_key import write_key
+    from probefield.bench.grid import keyed, run_cells
 
-    record = tmp_path / "runs" / "tiny-test-segment-s0"
+    cell = Cell("tiny-test", "segment", 0, "poke")
+    record = tmp_path / "runs" / cell.name
     record.mkdir(parents=True)
     stopped = {"status": "no_target", "interactions": 3, "miou": 0.5, "marker": "kept"}
     (record / "metrics.json").write_text(json.dumps(stopped))
     (record / "config.yaml").write_text("scene: tiny-test\n")
-    results = run_cells([Cell("tiny-test", "segment", 0, "poke")], tmp_path, interactions=30,
-                        workers=1, extra=[])
+    _, key, inputs = keyed(cell, 30, 1, [])
+    write_key(tmp_path, cell.name, key, inputs)  # made by this very bench
+    results = run_cells([cell], tmp_path, interactions=30, workers=1, extra=[])
     assert results[Cell("tiny-test", "segment", 0, "poke")]["marker"] == "kept"
     assert json.loads((record / "metrics.json").read_text()) == stopped

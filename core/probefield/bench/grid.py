@@ -1,8 +1,11 @@
 """The scenes x strategies x seeds grid of `probefield bench`, run as separate processes.
 
 Each cell is an ordinary `probefield run --quiet` into its own record folder, so a bench is
-as resumable and inspectable as any run (a cell whose record already finished is read, not
-rerun), and `--workers` processes share the CPU cores between them.
+as resumable and inspectable as any run, and `--workers` processes share the CPU cores
+between them. A cell whose record already finished is read, not rerun, and one killed
+earlier is continued, but only when the record was made by the same config, scene and
+code (`cell_key`); any other record is moved aside to `OUT/stale/` and the cell runs
+afresh.
 """
 
 from __future__ import annotations
@@ -15,9 +18,17 @@ import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from probefield.bench.cell_key import (
+    cell_inputs,
+    code_identity,
+    key_of,
+    recorded_key,
+    write_key,
+)
 
 log = logging.getLogger(__name__)
 
@@ -71,28 +82,62 @@ def cells(scenes: list[str], strategies: list[str], seeds: list[int], registry: 
             for scene in scenes for strategy in strategies for seed in seeds]
 
 
-def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
-              extra: list[str], on_done: Callable[[Cell, dict], None] | None = None
-              ) -> dict[Cell, dict[str, Any]]:
-    """Run every cell (up to `workers` at once); returns each cell's metrics.json."""
+def keyed(cell: Cell, interactions: int, workers: int, extra: list[str]
+          ) -> tuple[list[str], str, dict[str, Any]]:
+    """(the cell's `probefield run` arguments, its key, what the key hashes)."""
     threads = max(1, (os.cpu_count() or 2) // max(workers, 1))
+    arguments = ["--scene", cell.scene, "--mode", cell.mode, "--strategy", cell.strategy,
+                 "--seed", str(cell.seed), "--interactions", str(interactions),
+                 "--threads", str(threads), *extra]
+    inputs = cell_inputs(arguments, code_identity())
+    return arguments, key_of(inputs), inputs
+
+
+@dataclass
+class Reuse:
+    """How the bench treated the records it found: read back, continued, set aside."""
+
+    reused: list[str] = field(default_factory=list)
+    continued: list[str] = field(default_factory=list)
+    stale: list[str] = field(default_factory=list)  # moved to OUT/stale/, run afresh
+
+    def summary(self, total: int) -> str:
+        fresh = total - len(self.reused) - len(self.continued)
+        text = (f"{len(self.reused)} of {total} cells reused (same config, scene and code), "
+                f"{len(self.continued)} continued, {fresh} run")
+        if self.stale:
+            text += (f"; {len(self.stale)} earlier record(s) made by another config, scene "
+                     f"or code moved to stale/ and rerun: {', '.join(self.stale)}")
+        return text
+
+
+def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
+              extra: list[str], on_done: Callable[[Cell, dict], None] | None = None,
+              reuse: Reuse | None = None) -> dict[Cell, dict[str, Any]]:
+    """Run every cell (up to `workers` at once); returns each cell's metrics.json. What
+    happened to records already there is added to `reuse`."""
+    reuse = reuse if reuse is not None else Reuse()
 
     def one(cell: Cell) -> tuple[Cell, dict[str, Any]]:
         record = out / "runs" / cell.name
         metrics_path = record / "metrics.json"
+        arguments, key, inputs = keyed(cell, interactions, workers, extra)
+        if record.exists() and recorded_key(out, cell.name) != key:
+            reuse.stale.append(_set_aside(out, cell.name))
         if metrics_path.exists():
             done = json.loads(metrics_path.read_text())
             status = done.get("status")
             if status in ENDED_EARLY or (status != "running"
                                          and done.get("interactions", 0) >= interactions):
+                reuse.reused.append(cell.name)
                 return cell, done
         if (record / "config.yaml").exists():  # a cell killed earlier: continue it
+            reuse.continued.append(cell.name)
             command = _resume_command(record, interactions)
         else:
-            command = [sys.executable, "-m", "probefield", "run", "--quiet", "--scene",
-                       cell.scene, "--mode", cell.mode, "--strategy", cell.strategy, "--seed",
-                       str(cell.seed), "--interactions", str(interactions), "--threads",
-                       str(threads), "--out", str(record), *extra]
+            write_key(out, cell.name, key, inputs)
+            command = [sys.executable, "-m", "probefield", "run", "--quiet", *arguments,
+                       "--out", str(record)]
         started = time.perf_counter()
         result = subprocess.run(command, capture_output=True, text=True,
                                 env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL",
@@ -119,6 +164,24 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
             if on_done is not None:
                 on_done(cell, metrics)
     return results
+
+
+def _set_aside(out: Path, name: str) -> str:
+    """Move a cell's record (and its key) to OUT/stale/, under a name not yet taken."""
+    stale = out / "stale"
+    stale.mkdir(parents=True, exist_ok=True)
+    target = stale / name
+    n = 1
+    while target.exists():
+        n += 1
+        target = stale / f"{name}.{n}"
+    (out / "runs" / name).rename(target)
+    key = out / "keys" / f"{name}.json"
+    if key.exists():
+        key.rename(target.with_name(target.name + ".key.json"))
+    log.warning("bench cell %s: its record was made by another config, scene or code; "
+                "moved to %s, running it afresh", name, target)
+    return name
 
 
 def _resume_command(record: Path, interactions: int) -> list[str]:

@@ -49,7 +49,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from probefield.bench import summary
-    from probefield.bench.grid import BenchError, cells, run_cells
+    from probefield.bench.grid import BenchError, Reuse, cells, run_cells
     from probefield.plugin_host import shared_registry
     from probefield.scenes.loading import SceneError, load_scene
     from probefield.selection.strategies import known_strategies
@@ -96,11 +96,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {cell.name}: {metrics['status']}, {metrics.get('interactions')} "
               f"interactions, {shown}, {metrics.get('wall_s', 0):.0f} s", flush=True)
 
+    reuse = Reuse()
     try:
         results = run_cells(grid, out, interactions=args.interactions, workers=args.workers,
-                            extra=extra, on_done=done)
+                            extra=extra, on_done=done, reuse=reuse)
     except BenchError as exc:
         raise CliError(str(exc), code=1) from None
+    print(f"cells: {reuse.summary(len(grid))}", flush=True)
     force = None
     if args.force:
         from probefield.bench import force_checks
@@ -132,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     command = "probefield bench " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(
         sys.argv) > 1 and sys.argv[1] == "bench" else "probefield bench"
     _write(out, results, rows, force, checks, table, demo_wall, command,
-           time.perf_counter() - started)
+           time.perf_counter() - started, reuse)
     print(f"\nwritten: {out / 'results.md'}, {out / 'results.json'}")
     return 0
 
@@ -157,7 +159,7 @@ def _time_demo(out: Path) -> float:
 
 
 def _write(out: Path, results, rows, force, checks, table: str, demo_wall, command: str,
-           wall_s: float) -> None:
+           wall_s: float, reuse) -> None:
     from probefield.bench import summary
     from probefield.record.run_record import atomic_write
 
@@ -168,7 +170,7 @@ def _write(out: Path, results, rows, force, checks, table: str, demo_wall, comma
             atomic_write(out / f"curves-{scene}.png", png)
             images.append(f"![{scene}](curves-{scene}.png)")
     lines = ["# Bench results", "", f"Command: `{command}` ({wall_s / 60:.0f} min on this "
-             "machine)", "", table, ""]
+             "machine)", "", f"Cells: {reuse.summary(len(results))}.", "", table, ""]
     if force:
         lines += ["## Force validation", "", summary.force_markdown(force), ""]
     lines += ["## Targets", ""]
@@ -178,6 +180,8 @@ def _write(out: Path, results, rows, force, checks, table: str, demo_wall, comma
     atomic_write(out / "results.md", "\n".join(lines).encode())
     atomic_write(out / "results.json", json.dumps({
         "rows": rows, "force": force, "demo_wall_s": demo_wall,
+        "cells": {"reused": reuse.reused, "continued": reuse.continued,
+                  "stale": reuse.stale},
         "targets": [{"target": n, "passed": p, "figure": f} for n, p, f in checks],
         "runs": {c.name: {"scene": c.scene, "strategy": c.strategy, "seed": c.seed,
                           "mode": c.mode, "metrics": {k: v for k, v in m.items()
