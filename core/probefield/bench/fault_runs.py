@@ -19,11 +19,12 @@ from probefield_sdk.mode_parts import ModeParts
 from probefield_sdk.testing.fault_checks import dry_run
 from probefield_sdk.testing.faults import FAULTS, FaultInjector, MidMotion
 
-#: The scene each built-in mode is tried on: one with ground truth of its property.
-SCENE_OF_MODE = {"poke": "tiny-test", "spectro": "tiny-test", "push": "push-heavy-box"}
-#: Faults per run where a scene offers few targets: a failed interaction masks a disc
-#: around its pixel, and push-heavy-box's pushable face has some twenty selectable pixels,
-#: so a push run ends (`no_target`) after about five interactions.
+#: The scene each built-in mode is tried on: one with ground truth of its property. Push
+#: takes the three cylinders: a failed interaction masks a disc around its pixel, and the
+#: heavy box's one pushable face ran out of targets (`no_target`) after two to four
+#: interactions with faults in them.
+SCENE_OF_MODE = {"poke": "tiny-test", "spectro": "tiny-test", "push": "push-cylinders"}
+#: Faults per run where a scene offers few targets (a push run of five interactions).
 FAULTS_PER_RUN = {"push": 2}
 #: The sensor timeout (s) of a faulty run, so a hung read costs half a second, not ten.
 RUN_TIMEOUT_S = 0.5
