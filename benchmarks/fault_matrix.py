@@ -4,7 +4,7 @@
                                       [--json docs/results/fault_matrix.json [--update]]
     python benchmarks/fault_matrix.py --show docs/results/fault_matrix.json
 
-Short runs (poke and spectro on tiny-test, push on push-heavy-box; the scan and training
+Short runs (poke and spectro on tiny-test, push on push-cylinders; the scan and training
 cut to seconds, a sensor timeout of 0.5 s) with the faults of the SDK kit's `FAULTS`,
 injected by its `FaultInjector`, each in its own interaction: 2, 4, ..., with a clean
 interaction before and after each. Poke and spectro take all nine in one run of 19
