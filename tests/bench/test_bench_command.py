@@ -26,6 +26,14 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
     assert {r["strategy"] for r in saved["rows"]} == {"entropy", "random"}
     assert (out / "results.md").read_text().startswith("# Bench results")
     assert (out / "curves-tiny-test.png").stat().st_size > 1000
+    # the report is rendered from results.json alone, the same as results.md
+    report = run_cli("bench", "report", str(out), "--markdown", "--plots", str(tmp_path / "p"))
+    assert report.code == 0, report.stderr
+    assert report.stdout.strip() == (out / "results.md").read_text().strip()
+    assert (tmp_path / "p" / "curves-tiny-test.png").read_bytes() == (
+        out / "curves-tiny-test.png").read_bytes()
+    assert saved["environment"]["code"]["probefield"]["version"]
+    assert len(saved["runs"]["tiny-test-entropy-s0"]["metrics"]["curve"]) == 3
 
     finished = out / "runs" / "tiny-test-entropy-s0" / "metrics.json"
     stamp = finished.stat().st_mtime_ns
@@ -56,6 +64,11 @@ def test_a_cell_made_by_another_config_is_rerun_not_reused(run_cli, tmp_path):
     kept = out / "stale" / "tiny-test-entropy-s0"
     assert json.loads((kept / "metrics.json").read_text())["wall_s"] == before["wall_s"]
     assert "per_interaction_s: 0.3" in (kept / "config.yaml").read_text()
+
+
+def test_a_report_of_a_folder_without_results_says_so(run_cli, tmp_path):
+    missing = run_cli("bench", "report", str(tmp_path))
+    assert missing.code == 2 and "no bench results there" in missing.stderr
 
 
 def test_unknown_scene_or_strategy_exits_2(run_cli, tmp_path):

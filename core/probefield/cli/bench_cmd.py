@@ -45,10 +45,21 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="also time the default demo (`probefield run` with no options)")
     p.add_argument("--out", metavar="DIR", help="default bench/<time>")
     p.set_defaults(handler=run)
+    sub = p.add_subparsers(dest="bench_command", metavar="report")
+    r = sub.add_parser("report", help="the tables and plots of a finished bench, from its "
+                       "results.json", description="Render a bench's table, force checks "
+                       "and targets (and with --plots its curve PNGs) from the results.json "
+                       "it wrote; the docs' generated sections come from this.")
+    r.add_argument("results", metavar="OUT", help="the bench's output folder or its "
+                   "results.json")
+    r.add_argument("--markdown", action="store_true", help="the whole report as Markdown "
+                   "(what OUT/results.md holds)")
+    r.add_argument("--plots", metavar="DIR", help="also write the curve PNGs here")
+    r.set_defaults(handler=report_cmd)
 
 
 def run(args: argparse.Namespace) -> int:
-    from probefield.bench import summary
+    from probefield.bench import report, summary
     from probefield.bench.grid import BenchError, Reuse, cells, run_cells
     from probefield.plugin_host import shared_registry
     from probefield.scenes.loading import SceneError, load_scene
@@ -119,23 +130,43 @@ def run(args: argparse.Namespace) -> int:
             args.steps_per_second > 0) else {}
         force["heavy_box"] = force_checks.heavy_box(box_record, **rate)
     demo_wall = _time_demo(out) if args.demo else None
-    rows = summary.table_rows(results)
-    checks = summary.targets(rows, force, demo_wall)
-    table = summary.markdown_table(rows)
+    command = "probefield bench " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(
+        sys.argv) > 1 and sys.argv[1] == "bench" else "probefield bench"
+    data = report.bench_data(results, force=force, demo_wall_s=demo_wall, command=command,
+                             wall_s=time.perf_counter() - started,
+                             cells={"reused": reuse.reused, "continued": reuse.continued,
+                                    "stale": reuse.stale})
     print()
-    print(table)
+    print(summary.markdown_table(data["rows"]))
     if force:
         print()
         print(summary.force_markdown(force))
     print()
-    for name, passed, figure in checks:
-        mark = "n/a " if passed is None else ("PASS" if passed else "FAIL")
-        print(f"{mark}  {name}: {figure}")
-    command = "probefield bench " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(
-        sys.argv) > 1 and sys.argv[1] == "bench" else "probefield bench"
-    _write(out, results, rows, force, checks, table, demo_wall, command,
-           time.perf_counter() - started, reuse)
+    for t in data["targets"]:
+        mark = "n/a " if t["passed"] is None else ("PASS" if t["passed"] else "FAIL")
+        print(f"{mark}  {t['target']}: {t['figure']}")
+    _write(out, data)
     print(f"\nwritten: {out / 'results.md'}, {out / 'results.json'}")
+    return 0
+
+
+def report_cmd(args: argparse.Namespace) -> int:
+    """`probefield bench report OUT`: the tables (and plots) of a bench, from its JSON."""
+    from probefield.bench import report, summary
+
+    try:
+        data = report.load(Path(args.results))
+    except (FileNotFoundError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    images = report.write_plots(data, Path(args.plots)) if args.plots else []
+    if args.markdown:
+        print(report.report_markdown(data, images))
+    else:
+        print(report.cells_line(data))
+        print()
+        print(summary.markdown_table(data["rows"]))
+        print()
+        print(report.targets_markdown(data))
     return 0
 
 
@@ -158,33 +189,10 @@ def _time_demo(out: Path) -> float:
     return time.perf_counter() - started
 
 
-def _write(out: Path, results, rows, force, checks, table: str, demo_wall, command: str,
-           wall_s: float, reuse) -> None:
-    from probefield.bench import summary
+def _write(out: Path, data: dict) -> None:
+    from probefield.bench import report
     from probefield.record.run_record import atomic_write
 
-    images = []
-    for scene in sorted({c.scene for c in results}):
-        png = summary.curves_png(results, scene)
-        if png is not None:
-            atomic_write(out / f"curves-{scene}.png", png)
-            images.append(f"![{scene}](curves-{scene}.png)")
-    lines = ["# Bench results", "", f"Command: `{command}` ({wall_s / 60:.0f} min on this "
-             "machine)", "", f"Cells: {reuse.summary(len(results))}.", "", table, ""]
-    if force:
-        lines += ["## Force validation", "", summary.force_markdown(force), ""]
-    lines += ["## Targets", ""]
-    lines += [f"- {'n/a' if p is None else ('PASS' if p else 'FAIL')}: {n} ({f})"
-              for n, p, f in checks]
-    lines += ["", *images, ""]
-    atomic_write(out / "results.md", "\n".join(lines).encode())
-    atomic_write(out / "results.json", json.dumps({
-        "rows": rows, "force": force, "demo_wall_s": demo_wall,
-        "cells": {"reused": reuse.reused, "continued": reuse.continued,
-                  "stale": reuse.stale},
-        "targets": [{"target": n, "passed": p, "figure": f} for n, p, f in checks],
-        "runs": {c.name: {"scene": c.scene, "strategy": c.strategy, "seed": c.seed,
-                          "mode": c.mode, "metrics": {k: v for k, v in m.items()
-                                                      if k != "curve"}}
-                 for c, m in results.items()},
-    }, indent=2, default=str).encode())
+    images = report.write_plots(data, out)
+    atomic_write(out / "results.md", report.report_markdown(data, images).encode())
+    atomic_write(out / "results.json", json.dumps(data, indent=1, default=str).encode())
