@@ -34,6 +34,12 @@ SHORT_RUN = {
     "training.per_interaction_s": 0.5, "training.steps_per_second": 30.0,
     "selection.confident_below": None,
 }
+#: Per mode, what it needs beyond a short run. A scene-changing mode's field starts again
+#: from one new frame after each interaction, and the planner's mesh is rebuilt from it:
+#: with half a second of training that mesh is too rough to plan the next push against
+#: (all but a dozen of some 500 feasible pixels were refused as `collision`), so push
+#: keeps the default training after a label and the default eight scan views.
+MODE_RUN = {"push": {"training.per_interaction_s": 2.0, "scan.views": 8}}
 
 
 @dataclass
@@ -87,7 +93,7 @@ def run_with_faults(out: Path, mode: str, faults: Mapping[int, str], *,
     from probefield.record.run_record import RunRecord
 
     settings = {"scene": SCENE_OF_MODE.get(mode, "tiny-test"), "modes": [mode], **SHORT_RUN,
-                **overrides}
+                **MODE_RUN.get(mode, {}), **overrides}
     session = RunSession.prepare(overrides=settings, out=out)
     injectors: list[FaultInjector] = []
 
@@ -132,7 +138,8 @@ def fault_matrix_run(out: Path, mode: str, faults: list[str] | None = None, *,
     started = time.perf_counter()
     metrics, entries, injectors = run_with_faults(
         out, mode, planned, timeout_s=timeout_s,
-        **{**SHORT_RUN, "interactions": 2 * len(faults) + 1, **overrides})
+        **{**SHORT_RUN, **MODE_RUN.get(mode, {}), "interactions": 2 * len(faults) + 1,
+           **overrides})
     wall_s = time.perf_counter() - started
     scene = str(overrides.get("scene", SCENE_OF_MODE.get(mode, "tiny-test")))
     rows = []
