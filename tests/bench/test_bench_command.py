@@ -18,6 +18,7 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
                      timeout=600)
     assert result.code == 0, result.stderr
     assert "| tiny-test | poke | entropy |" in result.stdout
+    assert "[2/2 done, 0 running, 0 failed]" in result.stdout  # progress per finished cell
     assert "entropy above random at" not in result.stdout  # only 2 interactions were run
     for cell in ("tiny-test-entropy-s0", "tiny-test-random-s0"):
         metrics = json.loads((out / "runs" / cell / "metrics.json").read_text())
@@ -64,6 +65,17 @@ def test_a_cell_made_by_another_config_is_rerun_not_reused(run_cli, tmp_path):
     kept = out / "stale" / "tiny-test-entropy-s0"
     assert json.loads((kept / "metrics.json").read_text())["wall_s"] == before["wall_s"]
     assert "per_interaction_s: 0.3" in (kept / "config.yaml").read_text()
+
+
+def test_a_failed_cell_is_reported_and_the_others_still_run(tmp_path):
+    from probefield.bench.grid import FAILED, run_cells
+
+    bad, good = Cell("tiny-test", "entropy", 1, "no-such-mode"), Cell("tiny-test", "entropy",
+                                                                        0, "poke")
+    results = run_cells([bad, good], tmp_path, interactions=1, workers=1,
+                        extra=["--geometry-s", "4", "--train-s", "0.2"])
+    assert results[bad]["status"] == FAILED and "no-such-mode" in results[bad]["error"]
+    assert results[good]["status"] == "finished"
 
 
 def test_a_report_of_a_folder_without_results_says_so(run_cli, tmp_path):

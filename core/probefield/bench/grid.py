@@ -70,6 +70,9 @@ def mode_for(scene: str, registry: Any) -> str:
                      f"{properties}")
 
 
+#: The status of a cell that left no metrics (its run could not start or died at once).
+FAILED = "failed"
+
 #: Statuses of runs that stopped by themselves before their interaction count (a confident
 #: map, nothing left to try: every segment of the baseline read); read back, not resumed.
 ENDED_EARLY = ("confident", "no_target")
@@ -113,10 +116,19 @@ class Reuse:
 
 def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
               extra: list[str], on_done: Callable[[Cell, dict], None] | None = None,
-              reuse: Reuse | None = None) -> dict[Cell, dict[str, Any]]:
-    """Run every cell (up to `workers` at once); returns each cell's metrics.json. What
+              reuse: Reuse | None = None,
+              on_start: Callable[[Cell], None] | None = None) -> dict[Cell, dict[str, Any]]:
+    """Run every cell (up to `workers` at once); returns each cell's metrics.json, or for
+    a cell that left none `{"status": "failed", "error": ...}` (the others go on). What
     happened to records already there is added to `reuse`."""
     reuse = reuse if reuse is not None else Reuse()
+
+    def guarded(cell: Cell) -> tuple[Cell, dict[str, Any]]:
+        try:
+            return one(cell)
+        except (BenchError, OSError, ValueError) as exc:
+            log.error("bench cell %s failed: %s", cell.name, exc)
+            return cell, {"status": FAILED, "error": str(exc)}
 
     def one(cell: Cell) -> tuple[Cell, dict[str, Any]]:
         record = out / "runs" / cell.name
@@ -138,6 +150,8 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
             write_key(out, cell.name, key, inputs)
             command = [sys.executable, "-m", "probefield", "run", "--quiet", *arguments,
                        "--out", str(record)]
+        if on_start is not None:
+            on_start(cell)
         started = time.perf_counter()
         result = subprocess.run(command, capture_output=True, text=True,
                                 env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL",
@@ -159,7 +173,7 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
 
     results: dict[Cell, dict[str, Any]] = {}
     with ThreadPoolExecutor(max_workers=max(workers, 1)) as pool:
-        for cell, metrics in pool.map(one, grid):
+        for cell, metrics in pool.map(guarded, grid):
             results[cell] = metrics
             if on_done is not None:
                 on_done(cell, metrics)

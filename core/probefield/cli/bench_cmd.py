@@ -60,7 +60,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from probefield.bench import report, summary
-    from probefield.bench.grid import BenchError, Reuse, cells, run_cells
+    from probefield.bench.grid import FAILED, BenchError, Reuse, cells, run_cells
     from probefield.plugin_host import shared_registry
     from probefield.scenes.loading import SceneError, load_scene
     from probefield.selection.strategies import known_strategies
@@ -100,20 +100,16 @@ def run(args: argparse.Namespace) -> int:
           f"{args.seeds} seeds, plus the segment baseline on {len(baseline)} scene(s); "
           f"{args.interactions} interactions) -> {out}", flush=True)
     started = time.perf_counter()
-
-    def done(cell, metrics) -> None:
-        value = metrics.get("miou", metrics.get("l1"))
-        shown = "-" if value is None else f"{value:.3f}"
-        print(f"  {cell.name}: {metrics['status']}, {metrics.get('interactions')} "
-              f"interactions, {shown}, {metrics.get('wall_s', 0):.0f} s", flush=True)
-
+    progress = CellProgress(len(grid), args.workers)
     reuse = Reuse()
-    try:
-        results = run_cells(grid, out, interactions=args.interactions, workers=args.workers,
-                            extra=extra, on_done=done, reuse=reuse)
-    except BenchError as exc:
-        raise CliError(str(exc), code=1) from None
+    results = run_cells(grid, out, interactions=args.interactions, workers=args.workers,
+                        extra=extra, on_done=progress.done, reuse=reuse,
+                        on_start=progress.start)
     print(f"cells: {reuse.summary(len(grid))}", flush=True)
+    failed = {c: m for c, m in results.items() if m.get("status") == FAILED}
+    for cell, metrics in failed.items():
+        print(f"FAILED cell {cell.name}: {metrics.get('error')}", file=sys.stderr)
+    results = {c: m for c, m in results.items() if c not in failed}
     force = None
     if args.force:
         from probefield.bench import force_checks
@@ -145,9 +141,59 @@ def run(args: argparse.Namespace) -> int:
     for t in data["targets"]:
         mark = "n/a " if t["passed"] is None else ("PASS" if t["passed"] else "FAIL")
         print(f"{mark}  {t['target']}: {t['figure']}")
+    data["failed"] = {c.name: m.get("error") for c, m in failed.items()}
     _write(out, data)
     print(f"\nwritten: {out / 'results.md'}, {out / 'results.json'}")
+    if failed:
+        print(f"{len(failed)} of {len(grid)} cells failed (above); the table leaves them "
+              "out", file=sys.stderr)
+        return 1
     return 0
+
+
+class CellProgress:
+    """One line per cell as it finishes: how many are done, running and failed, and when
+    the rest should be done (from the cells run so far, not those read back)."""
+
+    def __init__(self, total: int, workers: int) -> None:
+        import threading
+
+        self.total, self.workers = total, max(1, workers)
+        self.finished = self.running = self.failed = 0
+        self.durations: list[float] = []
+        self._began: dict[str, float] = {}
+        self._lock = threading.Lock()
+
+    def start(self, cell) -> None:
+        with self._lock:
+            self.running += 1
+            self._began[cell.name] = time.perf_counter()
+
+    def done(self, cell, metrics: dict) -> None:
+        from probefield.bench.grid import FAILED
+
+        with self._lock:
+            began = self._began.pop(cell.name, None)
+            if began is not None:
+                self.running -= 1
+                self.durations.append(time.perf_counter() - began)
+            self.finished += 1
+            self.failed += metrics.get("status") == FAILED
+            left = self.total - self.finished
+            eta = ""
+            if left and self.durations:
+                minutes = sum(self.durations) / len(self.durations) * left / self.workers / 60
+                eta = f", ETA {minutes:.0f} min"
+            head = (f"[{self.finished}/{self.total} done, {self.running} running, "
+                    f"{self.failed} failed{eta}]")
+        if metrics.get("status") == FAILED:
+            print(f"  {head} {cell.name}: FAILED ({str(metrics.get('error'))[-300:]})",
+                  flush=True)
+            return
+        value = metrics.get("miou", metrics.get("l1"))
+        shown = "-" if value is None else f"{value:.3f}"
+        print(f"  {head} {cell.name}: {metrics['status']}, {metrics.get('interactions')} "
+              f"interactions, {shown}, {metrics.get('wall_s', 0):.0f} s", flush=True)
 
 
 def report_cmd(args: argparse.Namespace) -> int:
