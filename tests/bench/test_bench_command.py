@@ -78,6 +78,29 @@ def test_a_failed_cell_is_reported_and_the_others_still_run(tmp_path):
     assert results[good]["status"] == "finished"
 
 
+def test_a_sweep_multiplies_the_grid_and_the_table_shows_the_swept_field(run_cli, tmp_path):
+    out = tmp_path / "bench"
+    result = run_cli("bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds",
+                     "1", "--interactions", "1", "--geometry-s", "4", "--set",
+                     "training.per_interaction_s=0.2,0.3", "--no-force", "--baseline-on", "",
+                     "--out", str(out), timeout=600)
+    assert result.code == 0, result.stderr
+    assert "| scene | mode | strategy | training.per_interaction_s | seeds |" in result.stdout
+    for value in ("0.2", "0.3"):
+        assert f"| tiny-test | poke | entropy | {value} | 1 |" in result.stdout
+        config = out / "runs" / f"tiny-test-entropy-s0-training.per_interaction_s={value}"
+        assert f"per_interaction_s: {value}" in (config / "config.yaml").read_text()
+    report = run_cli("bench", "report", str(out))
+    assert "| tiny-test | poke | entropy | 0.3 | 1 |" in report.stdout
+
+
+def test_a_sweep_of_an_invalid_value_is_refused_before_any_cell_runs(run_cli, tmp_path):
+    bad = run_cli("bench", "--scenes", "tiny-test", "--set", "scan.views=4,many",
+                  "--no-force", "--out", str(tmp_path / "b"))
+    assert bad.code == 2 and "scan.views=many" in bad.stderr
+    assert not (tmp_path / "b" / "runs").exists()
+
+
 def test_a_report_of_a_folder_without_results_says_so(run_cli, tmp_path):
     missing = run_cli("bench", "report", str(tmp_path))
     assert missing.code == 2 and "no bench results there" in missing.stderr

@@ -156,3 +156,27 @@ def test_an_entry_point_adds_a_backend_kind_without_an_import(tmp_path, monkeypa
             backends.factory_for("broken-arm")
     finally:
         backends.unregister_backend("their-arm")
+
+
+def test_set_overrides_any_field_with_a_yaml_value_and_null_clears_it(tmp_path) -> None:
+    """`probefield run --set KEY=VALUE`: any dotted field, after the other options."""
+    from probefield.cli.main import build_parser
+    from probefield.cli.run_cmd import _overrides
+
+    file = tmp_path / "run.yaml"
+    file.write_text("selection: {confident_below: 0.2}\n")
+    args = build_parser().parse_args(
+        ["run", "--config", str(file), "--train-s", "1.0", "--set", "selection.views=all",
+         "--set", "training.per_interaction_s=2.5", "--set", "selection.confident_below=null"])
+    config = load_run_config(args.config, **_overrides(args))
+    assert config.selection.views == "all"
+    assert config.training.per_interaction_s == 2.5  # --set wins over --train-s
+    assert config.selection.confident_below is None  # null clears the file's 0.2
+    assert load_run_config(file).selection.confident_below == 0.2
+
+
+def test_a_bad_set_names_the_field_or_the_form(run_cli) -> None:
+    bad = run_cli("run", "--set", "selection.nope=1", "--dry-run")
+    assert bad.code == 2 and "selection.nope" in bad.stderr
+    bad = run_cli("run", "--set", "interactions", "--dry-run")
+    assert bad.code == 2 and "KEY=VALUE" in bad.stderr

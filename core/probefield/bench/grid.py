@@ -47,10 +47,48 @@ class Cell:
     strategy: str
     seed: int
     mode: str
+    #: The swept run-config fields of this cell (`--set KEY=V1,V2`), as (key, value text).
+    settings: tuple[tuple[str, str], ...] = ()
 
     @property
     def name(self) -> str:
-        return f"{self.scene}-{self.strategy}-s{self.seed}"
+        swept = "".join(f"-{key}={value}" for key, value in self.settings)
+        return f"{self.scene}-{self.strategy}-s{self.seed}{swept}"
+
+
+def sweep_values(text: str) -> tuple[str, list[str]]:
+    """`KEY=V1,V2,...` of `bench --set` as (key, value texts); commas inside brackets
+    belong to a value (`--set scan.views=[4],[8]` is not a list sweep: it sweeps two
+    lists)."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key.strip() or not raw.strip():
+        raise BenchError(f"--set {text!r}: give KEY=V1,V2,... (a dotted run-config field and "
+                         "the values to sweep), e.g. --set preset=default,paper")
+    values, depth, current = [], 0, ""
+    for char in raw:
+        depth += char in "[{"
+        depth -= char in "]}"
+        if char == "," and depth == 0:
+            values.append(current.strip())
+            current = ""
+        else:
+            current += char
+    values.append(current.strip())
+    if any(not v for v in values):
+        raise BenchError(f"--set {text!r}: an empty value")
+    return key.strip(), values
+
+
+def sweep(settings: list[str]) -> list[tuple[tuple[str, str], ...]]:
+    """Every combination of the `--set` sweeps (one empty combination without any)."""
+    import itertools
+
+    axes = [sweep_values(text) for text in settings]
+    keys = [key for key, _ in axes]
+    if len(set(keys)) != len(keys):
+        raise BenchError(f"--set: a field is swept twice ({', '.join(keys)})")
+    return [tuple(zip(keys, combo, strict=True))
+            for combo in itertools.product(*(values for _, values in axes))]
 
 
 def mode_for(scene: str, registry: Any) -> str:
@@ -78,11 +116,12 @@ FAILED = "failed"
 ENDED_EARLY = ("confident", "no_target")
 
 
-def cells(scenes: list[str], strategies: list[str], seeds: list[int], registry: Any
-          ) -> list[Cell]:
+def cells(scenes: list[str], strategies: list[str], seeds: list[int], registry: Any,
+          settings: list[tuple[tuple[str, str], ...]] | None = None) -> list[Cell]:
     modes = {scene: mode_for(scene, registry) for scene in scenes}
-    return [Cell(scene, strategy, seed, modes[scene])
-            for scene in scenes for strategy in strategies for seed in seeds]
+    return [Cell(scene, strategy, seed, modes[scene], swept)
+            for scene in scenes for strategy in strategies for swept in (settings or [()])
+            for seed in seeds]
 
 
 def keyed(cell: Cell, interactions: int, workers: int, extra: list[str]
@@ -92,6 +131,8 @@ def keyed(cell: Cell, interactions: int, workers: int, extra: list[str]
     arguments = ["--scene", cell.scene, "--mode", cell.mode, "--strategy", cell.strategy,
                  "--seed", str(cell.seed), "--interactions", str(interactions),
                  "--threads", str(threads), *extra]
+    for key, value in cell.settings:
+        arguments += ["--set", f"{key}={value}"]
     inputs = cell_inputs(arguments, code_identity())
     return arguments, key_of(inputs), inputs
 

@@ -38,7 +38,8 @@ def bench_data(results: Mapping[Cell, Mapping[str, Any]], *, force: Any, demo_wa
         "rows": rows, "force": force, "demo_wall_s": demo_wall_s,
         "targets": [{"target": n, "passed": p, "figure": f} for n, p, f in checks],
         "runs": {c.name: {"scene": c.scene, "strategy": c.strategy, "seed": c.seed,
-                          "mode": c.mode, "metrics": _small(m)}
+                          "mode": c.mode, "settings": [list(kv) for kv in c.settings],
+                          "metrics": _small(m)}
                  for c, m in results.items()},
     }
 
@@ -62,7 +63,8 @@ def load(path: Path) -> dict[str, Any]:
 
 
 def results_of(data: Mapping[str, Any]) -> dict[Cell, dict[str, Any]]:
-    return {Cell(r["scene"], r["strategy"], int(r["seed"]), r["mode"]): r["metrics"]
+    return {Cell(r["scene"], r["strategy"], int(r["seed"]), r["mode"],
+                 tuple((str(k), str(v)) for k, v in r.get("settings", []))): r["metrics"]
             for r in data["runs"].values()}
 
 

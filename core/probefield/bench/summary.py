@@ -41,15 +41,19 @@ def _mean_std(values: list[float]) -> tuple[float | None, float | None]:
 def table_rows(results: Mapping[Cell, Mapping[str, Any]]) -> list[dict[str, Any]]:
     """One row per scene and strategy, and for the segment baseline a second row scored
     as the paper scored it (`propagated_miou`: its readings over its segments, no field)."""
-    groups: dict[tuple[str, str], list[tuple[Cell, Mapping[str, Any]]]] = defaultdict(list)
+    groups: dict[tuple[str, str, tuple[tuple[str, str], ...]],
+                 list[tuple[Cell, Mapping[str, Any]]]] = defaultdict(list)
     for cell, metrics in results.items():
-        groups[cell.scene, cell.strategy].append((cell, metrics))
+        groups[cell.scene, cell.strategy, cell.settings].append((cell, metrics))
     rows = []
-    for (scene, strategy), runs in sorted(groups.items()):
+    for (scene, strategy, settings), runs in sorted(groups.items()):
         key = "miou" if any("miou" in m for _, m in runs) else "l1"
-        rows.append(_row(scene, strategy, runs, key))
+        found = [_row(scene, strategy, runs, key)]
         if any(PROPAGATED in m for _, m in runs):
-            rows.append(_row(scene, f"{strategy} {PROPAGATED_SUFFIX}", runs, PROPAGATED))
+            found.append(_row(scene, f"{strategy} {PROPAGATED_SUFFIX}", runs, PROPAGATED))
+        for row in found:
+            row["settings"] = dict(settings)
+        rows += found
     return rows
 
 
@@ -95,15 +99,21 @@ def _fmt(value: float | None, std: float | None = None, digits: int = 3) -> str:
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
-    lines = ["| scene | mode | strategy | seeds | metric | final | @10 | @20 | NoI@0.9 "
+    """The table; a bench with `--set` sweeps gains a column per swept field."""
+    swept = sorted({k for r in rows for k in r.get("settings") or {}})
+    lines = ["| scene | mode | strategy | " + "".join(f"{k} | " for k in swept)
+             + "seeds | metric | final | @10 | @20 | NoI@0.9 "
              "| false conf. | held-out | interactions | knocks/run | collisions/run | wall s |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
-             "| --- | --- |"]
+             "| --- | --- | --- | " + "--- | " * len(swept)
+             + "--- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
+             "| --- |"]
     for r in rows:
         noi = (f"{r['noi']:.1f} ({r['noi_reached']}/{r['seeds']})" if r["noi"] is not None
                else f"- (0/{r['seeds']})")
+        values = "".join(f"{(r.get('settings') or {}).get(k, '-')} | " for k in swept)
         lines.append(
-            f"| {r['scene']} | {r['mode']} | {r['strategy']} | {r['seeds']} | {r['metric']} | "
+            f"| {r['scene']} | {r['mode']} | {r['strategy']} | {values}{r['seeds']} | "
+            f"{r['metric']} | "
             f"{_fmt(r['final'], r['final_std'])} | {_fmt(r['at_10'], r['at_10_std'])} | "
             f"{_fmt(r['at_20'], r['at_20_std'])} | {noi} | {_fmt(r['false_confidence'])} | "
             f"{_fmt(r['heldout'])} | {_fmt(r['interactions'], digits=1)} | "
@@ -114,7 +124,21 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
 
 def targets(rows: list[dict[str, Any]], force: Mapping[str, Any] | None,
             demo_wall_s: float | None) -> list[tuple[str, bool | None, str]]:
-    """(target, passed or None when not measured, the figure) for each bench target."""
+    """(target, passed or None when not measured, the figure) for each bench target; with
+    `--set` sweeps, the grid's targets once per combination, named by it."""
+    combos: dict[tuple[tuple[str, Any], ...], list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        combos[tuple(sorted((r.get("settings") or {}).items()))].append(r)
+    if len(combos) > 1 or (combos and next(iter(combos))):
+        out = []
+        for combo, group in combos.items():
+            name = "[" + ", ".join(f"{k}={v}" for k, v in combo) + "] "
+            out += [(name + n, p, f) for n, p, f in _grid_targets(group)]
+        return out + _other_targets(force, demo_wall_s)
+    return _grid_targets(rows) + _other_targets(force, demo_wall_s)
+
+
+def _grid_targets(rows: list[dict[str, Any]]) -> list[tuple[str, bool | None, str]]:
     by = {(r["scene"], r["strategy"]): r for r in rows}
     out: list[tuple[str, bool | None, str]] = []
     for scene, bar in MIOU_TARGETS.items():
@@ -142,6 +166,12 @@ def targets(rows: list[dict[str, Any]], force: Mapping[str, Any] | None,
             figure += f" (segment labels through the field: {s['final']:.3f})"
         out.append((f"{SEGMENT_GAP_SCENE}: segment >= {SEGMENT_GAP} below entropy",
                     e["final"] - baseline["final"] >= SEGMENT_GAP, figure))
+    return out
+
+
+def _other_targets(force: Mapping[str, Any] | None, demo_wall_s: float | None
+                   ) -> list[tuple[str, bool | None, str]]:
+    out: list[tuple[str, bool | None, str]] = []
     if force:
         worst = max((c["relative_error"] for c in force.get("cylinders", [])), default=None)
         if worst is not None:
@@ -191,8 +221,11 @@ def curves_png(results: Mapping[Cell, Mapping[str, Any]], scene: str) -> bytes |
     if not runs or not any("miou" in m for m in runs.values()):
         return None
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for strategy in sorted({c.strategy for c in runs}):
-        curves = [m.get("curve", []) for c, m in runs.items() if c.strategy == strategy]
+    for strategy, settings in sorted({(c.strategy, c.settings) for c in runs}):
+        curves = [m.get("curve", []) for c, m in runs.items()
+                  if (c.strategy, c.settings) == (strategy, settings)]
+        label = strategy + (" [" + ", ".join(f"{k}={v}" for k, v in settings) + "]"
+                            if settings else "")
         top = max((p["interactions"] for curve in curves for p in curve), default=0)
         xs = np.arange(top + 1)
         for ax, key in zip(axes, ("miou", "false_confidence"), strict=True):
@@ -201,7 +234,7 @@ def curves_png(results: Mapping[Cell, Mapping[str, Any]], scene: str) -> bytes |
             with warnings.catch_warnings():  # steps no run reached stay empty
                 warnings.simplefilter("ignore", RuntimeWarning)
                 mean, std = np.nanmean(values, 0), np.nanstd(values, 0)
-            ax.plot(xs, mean, label=strategy)
+            ax.plot(xs, mean, label=label)
             ax.fill_between(xs, mean - std, mean + std, alpha=0.2)
     for ax, title in zip(axes, ("mIoU", "false confidence"), strict=True):
         ax.set_title(f"{scene}: {title}")

@@ -43,6 +43,10 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    help="also run the force validation (cylinders, heavy box)")
     p.add_argument("--demo", action=argparse.BooleanOptionalAction, default=False,
                    help="also time the default demo (`probefield run` with no options)")
+    p.add_argument("--set", action="append", dest="sweeps", default=[],
+                   metavar="KEY=V1,V2", help="sweep a run-config field (dotted, YAML values; "
+                   "repeatable: the grid is multiplied by every combination), e.g. "
+                   "--set selection.categorical_coverage=0,0.5 --set preset=default,paper")
     p.add_argument("--out", metavar="DIR", help="default bench/<time>")
     p.set_defaults(handler=run)
     sub = p.add_subparsers(dest="bench_command", metavar="report")
@@ -60,7 +64,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from probefield.bench import report, summary
-    from probefield.bench.grid import FAILED, BenchError, Reuse, cells, run_cells
+    from probefield.bench.grid import FAILED, BenchError, Reuse, cells, run_cells, sweep
     from probefield.plugin_host import shared_registry
     from probefield.scenes.loading import SceneError, load_scene
     from probefield.selection.strategies import known_strategies
@@ -91,13 +95,16 @@ def run(args: argparse.Namespace) -> int:
     if args.steps_per_second > 0:
         extra += ["--steps-per-second", str(args.steps_per_second)]
     try:
-        grid = cells(scenes, strategies, list(range(args.seeds)), registry)
+        combos = sweep(args.sweeps)
+        _check_sweeps(combos)
+        grid = cells(scenes, strategies, list(range(args.seeds)), registry, combos)
         baseline = [s for s in args.baseline_on.split(",") if s and "segment" not in strategies]
-        grid += cells(baseline, ["segment"], list(range(args.seeds)), registry)
+        grid += cells(baseline, ["segment"], list(range(args.seeds)), registry, combos)
     except BenchError as exc:
         raise CliError(str(exc)) from None
+    swept = f" x {len(combos)} settings" if args.sweeps else ""
     print(f"bench: {len(grid)} runs ({len(scenes)} scenes x {len(strategies)} strategies x "
-          f"{args.seeds} seeds, plus the segment baseline on {len(baseline)} scene(s); "
+          f"{args.seeds} seeds{swept}, plus the segment baseline on {len(baseline)} scene(s); "
           f"{args.interactions} interactions) -> {out}", flush=True)
     started = time.perf_counter()
     progress = CellProgress(len(grid), args.workers)
@@ -194,6 +201,19 @@ class CellProgress:
         shown = "-" if value is None else f"{value:.3f}"
         print(f"  {head} {cell.name}: {metrics['status']}, {metrics.get('interactions')} "
               f"interactions, {shown}, {metrics.get('wall_s', 0):.0f} s", flush=True)
+
+
+def _check_sweeps(combos: list) -> None:
+    """Every swept value must make a valid run config: refused before any cell runs."""
+    from probefield.bench.grid import BenchError
+    from probefield.experiment.run_config import load_run_config, parse_setting
+
+    for combo in combos:
+        try:
+            load_run_config(**dict(parse_setting(f"{k}={v}") for k, v in combo))
+        except ValueError as exc:
+            raise BenchError(f"--set {', '.join(f'{k}={v}' for k, v in combo)}: {exc}"
+                             ) from None
 
 
 def report_cmd(args: argparse.Namespace) -> int:

@@ -58,11 +58,22 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", metavar="DIR", help="continue the record in DIR")
     p.add_argument("--rerun", action="store_true",
                    help="also log the live run to a rerun recording (needs rerun-sdk)")
+    p.add_argument("--set", action="append", dest="settings", default=[],
+                   metavar="KEY=VALUE", help="any run-config field, dotted, with a YAML value "
+                   "(repeatable; after --config and the options above), e.g. "
+                   "--set selection.views=all --set training.per_interaction_s=1.5")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     p.set_defaults(handler=run)
 
 
 def _overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The run-config overrides of the command line; `--set` ones last (they win)."""
+    from probefield.experiment.run_config import parse_setting
+
+    return {**_options(args), **dict(parse_setting(t) for t in args.settings)}
+
+
+def _options(args: argparse.Namespace) -> dict[str, Any]:
     return {"scene": args.scene, "modes": args.modes, "interactions": args.interactions,
             "strategy": args.strategy, "preset": args.preset, "seed": args.seed,
             "robot.kind": args.robot,

@@ -190,16 +190,45 @@ class RunConfig(_Model):
         return modes
 
 
+class _ExplicitNull:
+    """A value the command line sets to null (`--set KEY=null`): unlike None, which means
+    "not given", it replaces the file's value."""
+
+    def __repr__(self) -> str:
+        return "null"
+
+
+#: `--set KEY=null`: set the field to None (an override of None leaves the field alone).
+EXPLICIT_NULL = _ExplicitNull()
+
+
+def parse_setting(text: str) -> tuple[str, Any]:
+    """`KEY=VALUE` of `--set` (a dotted run-config field, a YAML value) as (key, value);
+    `null` becomes `EXPLICIT_NULL`. Raises RunConfigError naming what is wrong."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise RunConfigError(f"--set {text!r}: give KEY=VALUE, a dotted run-config field and "
+                             "its value, e.g. --set selection.views=all")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError as exc:
+        raise RunConfigError(f"--set {text!r}: the value is not YAML ({exc})") from None
+    return key, EXPLICIT_NULL if value is None else value
+
+
 def load_run_config(path: str | Path | None = None, **overrides: Any) -> RunConfig:
     """The config in `path` (or the defaults), with dotted-key overrides applied.
 
     `overrides` maps field paths such as `interactions` or `scan.geometry_s` to values;
-    None values are skipped, so argparse defaults of None leave the file's values alone.
+    None values are skipped, so argparse defaults of None leave the file's values alone
+    (`EXPLICIT_NULL` sets a field to None).
     `robot` (a kind) and `franka` (a cell) are the older spellings of `robot.kind` and
     `robot.cell`. A robot cell's own real.yaml given as `path` with the robot franka is
     that run's cell, the rest defaults (`probefield run --robot franka --config real.yaml`).
     """
-    overrides = _newer_spelling({k: v for k, v in overrides.items() if v is not None})
+    overrides = _newer_spelling({k: None if v is EXPLICIT_NULL else v
+                                 for k, v in overrides.items() if v is not None})
     data: dict[str, Any] = {}
     source: str | Path = "the command line"
     base: Path | None = None
