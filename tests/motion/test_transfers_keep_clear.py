@@ -168,3 +168,35 @@ def test_the_retract_follows_the_tool_axis_when_it_is_not_vertical(kinematics) -
                          "poke_tip")
     first = tip(kinematics, path[0])[:3, 3] - tip(kinematics, q)[:3, 3]
     assert first[1] < 0 and abs(first[1]) > 3 * abs(first[2])  # away from the wall
+
+
+def test_what_the_selections_check_admits_the_transfer_finds(kinematics) -> None:
+    """The selection keeps a target only when its path check finds a way; the primitive's
+    transfer to it must then find one too (a push on the cylinders had failed as
+    `collision` after its target passed the check: IK restarts are random, and the two
+    lifted to different configurations)."""
+    from probefield.motion.planner import TransferCheck
+
+    world = CollisionWorld(kinematics)
+    for y in (-0.18, 0.0, 0.18):
+        cylinder = trimesh.creation.cylinder(radius=0.0375, height=0.1)
+        cylinder.apply_translation((0.5, y, 0.05))
+        world.add_mesh(f"cylinder{y}", cylinder)
+    check = TransferCheck(kinematics, world)
+    rng = np.random.default_rng(0)
+    admitted = 0
+    for i in range(60):
+        axis = np.array([0.7, rng.uniform(-0.2, 0.2), -0.71])
+        axis /= np.linalg.norm(axis)
+        y = rng.choice([-0.18, 0.0, 0.18]) + rng.uniform(-0.02, 0.02)
+        pose = Pose.approaching(np.array([0.4625, y, rng.uniform(0.03, 0.09)]) - 0.03 * axis,
+                                axis)
+        torch.manual_seed(i)
+        q, ok = kinematics.solve_ik(pose.matrix[None], seeds=torch.as_tensor(READY),
+                                    tool="push_tip")
+        if not bool(ok[0]) or check.path_collides(READY, q[0].double().numpy()):
+            continue
+        admitted += 1
+        torch.manual_seed(10_000 + i)  # the transfer runs later, with other random restarts
+        plan_transfer(kinematics, world, READY, pose, "push_tip", goal_q=q[0].double().numpy())
+    assert admitted >= 10

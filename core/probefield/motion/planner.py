@@ -275,8 +275,14 @@ def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
     for path in _escape_paths(q0, s, kinematics):
         free = ~world.in_collision_batch(path, margin=s.margin_m)
         tool_only = ~world.in_collision_batch(path, allowed=TOOL_LINKS)
-        first = int(np.argmax(free)) if free.any() else len(path)
-        if first < len(path) and tool_only[:first].all() and free[first:].all():
+        hits = np.flatnonzero(~free)
+        # from a contact: clear from just after the last configuration that touches (a
+        # tool wholly inside the old place of an object it pushed, where the mesh still
+        # shows it, reads as free to FCL until it crosses the surface on its way out);
+        # near, not touching: clear all the way
+        first = (int(hits[-1]) + 1 if len(hits) else 0) if touching else (
+            0 if not len(hits) else len(path))
+        if first < len(path) and tool_only[:first].all():
             chain = _few(path)
             if first == 0 and not _free(world, chain, s):
                 continue  # near, not touching: every segment must keep the cap
@@ -317,22 +323,28 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
                    tool_margin: float | None = None) -> list[NDArray]:
     """Via configurations of a free transfer: none if the straight line is free.
 
-    Tries, in order: the straight line; lifting the tool to `safe_height_m` above the start
-    and above the target (same orientations); then `random_tries` random vias around the
-    midpoint, alone and combined with the lifts. Raises PlanningFailed('collision').
+    Tries, in order: the straight line; lifting the tool (then the probe tip) to
+    `safe_height_m` above the start and above the target (same orientations); then
+    `random_tries` random vias around the midpoint, alone and combined with the lifts.
+    Raises PlanningFailed('collision').
     `tool_margin` is the tool links' clearance (default: the world's cap).
     """
     if _free(world, [q0, q_pre], s, tool_margin):
         return []
-    lifts: list[NDArray] = []
-    for q_end in (q0, q_pre):
-        pose = kinematics.link_transforms_numpy(q_end)[kinematics.frame_index[tool], 0].copy()
-        pose[2, 3] = max(pose[2, 3], s.safe_height_m)
-        lifted = _solve(kinematics, pose, q_end, tool)
-        if lifted is not None and not world.in_collision(lifted, margin=s.margin_m,
-                                                         tool_margin=tool_margin):
-            lifts.append(lifted)
-    candidates: list[list[NDArray]] = [lifts] if lifts else []
+    lift_sets: list[list[NDArray]] = []
+    # the tool's own frame lifted, and the probe tip's (what the selection's check lifts:
+    # a push tool pitched down may have no IK at the safe height where the tip has one)
+    for frame in dict.fromkeys((tool, LIFT_FRAME)):
+        lifts: list[NDArray] = []
+        for q_end in (q0, q_pre):
+            lifted = _lifted(kinematics, q_end, frame, s.safe_height_m)
+            if lifted is not None and not world.in_collision(lifted, margin=s.margin_m,
+                                                             tool_margin=tool_margin):
+                lifts.append(lifted)
+        if lifts:
+            lift_sets.append(lifts)
+    candidates: list[list[NDArray]] = list(lift_sets)
+    lifts = lift_sets[0] if lift_sets else []
     rng = np.random.default_rng(s.seed)
     lower = kinematics.lower.double().cpu().numpy()
     upper = kinematics.upper.double().cpu().numpy()
@@ -350,6 +362,25 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
             log.debug("transfer found with %d vias", len(vias))
             return vias
     raise PlanningFailed("collision", "no collision-free transfer found")
+
+
+#: Lift solutions by (kinematics, frame, configuration, height): IK restarts are random, so
+#: the selection's check and the transfer it admitted would otherwise lift to different
+#: configurations, and the transfer could fail where the check found a way.
+_LIFTS: dict[tuple[int, str, bytes, float], NDArray | None] = {}
+
+
+def _lifted(kinematics: ArmKinematics, q_end: NDArray, frame: str, height: float
+            ) -> NDArray | None:
+    """`q_end` with `frame` raised to `height` (same orientation), or None without IK."""
+    key = (id(kinematics), frame, np.asarray(q_end, np.float64).round(9).tobytes(), height)
+    if key not in _LIFTS:
+        if len(_LIFTS) > 512:
+            _LIFTS.clear()
+        pose = kinematics.link_transforms_numpy(q_end)[kinematics.frame_index[frame], 0].copy()
+        pose[2, 3] = max(pose[2, 3], height)
+        _LIFTS[key] = _solve(kinematics, pose, q_end, frame)
+    return _LIFTS[key]
 
 
 def _waypoints(world: CollisionWorld, chain: list[NDArray], max_step: float) -> NDArray:
