@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import subprocess
 import sys
 import time
 from collections.abc import Callable
@@ -29,6 +28,7 @@ from probefield.bench.cell_key import (
     recorded_key,
     write_key,
 )
+from probefield.bench.executors import RECORD, LocalExecutor
 
 log = logging.getLogger(__name__)
 
@@ -124,10 +124,16 @@ def cells(scenes: list[str], strategies: list[str], seeds: list[int], registry: 
             for seed in seeds]
 
 
+def cell_threads(workers: int) -> int:
+    """Torch threads of each cell: this machine's cores shared by `workers` cells (on Ray
+    too, so a cell is the same run, and has the same key, whichever executor runs it)."""
+    return max(1, (os.cpu_count() or 2) // max(workers, 1))
+
+
 def keyed(cell: Cell, interactions: int, workers: int, extra: list[str]
           ) -> tuple[list[str], str, dict[str, Any]]:
     """(the cell's `probefield run` arguments, its key, what the key hashes)."""
-    threads = max(1, (os.cpu_count() or 2) // max(workers, 1))
+    threads = cell_threads(workers)
     arguments = ["--scene", cell.scene, "--mode", cell.mode, "--strategy", cell.strategy,
                  "--seed", str(cell.seed), "--interactions", str(interactions),
                  "--threads", str(threads), *extra]
@@ -158,11 +164,16 @@ class Reuse:
 def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
               extra: list[str], on_done: Callable[[Cell, dict], None] | None = None,
               reuse: Reuse | None = None,
-              on_start: Callable[[Cell], None] | None = None) -> dict[Cell, dict[str, Any]]:
-    """Run every cell (up to `workers` at once); returns each cell's metrics.json, or for
-    a cell that left none `{"status": "failed", "error": ...}` (the others go on). What
-    happened to records already there is added to `reuse`."""
+              on_start: Callable[[Cell], None] | None = None,
+              executor: Any = None) -> dict[Cell, dict[str, Any]]:
+    """Run every cell (up to `workers` at once here; on Ray as many as its CPUs take);
+    returns each cell's metrics.json, or for a cell that left none
+    `{"status": "failed", "error": ...}` (the others go on). What happened to records
+    already there is added to `reuse`. `executor`: where the runs run (`executors`;
+    default this machine)."""
     reuse = reuse if reuse is not None else Reuse()
+    executor = executor if executor is not None else LocalExecutor()
+    in_flight = max(workers, 1) if executor.name == "local" else max(1, min(len(grid), 256))
 
     def guarded(cell: Cell) -> tuple[Cell, dict[str, Any]]:
         try:
@@ -186,26 +197,24 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
                 return cell, done
         if (record / "config.yaml").exists():  # a cell killed earlier: continue it
             reuse.continued.append(cell.name)
-            command = _resume_command(record, interactions)
+            command = _resume_command(interactions)
         else:
             write_key(out, cell.name, key, inputs)
             command = [sys.executable, "-m", "probefield", "run", "--quiet", *arguments,
-                       "--out", str(record)]
+                       "--out", RECORD]
         if on_start is not None:
             on_start(cell)
         started = time.perf_counter()
-        result = subprocess.run(command, capture_output=True, text=True,
-                                env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL",
-                                                                               "egl")})
+        code, stderr = executor.run(command, record)
         if record.exists():
-            (record / "stderr.log").write_text(result.stderr)
+            (record / "stderr.log").write_text(stderr)
         if not metrics_path.exists():
-            raise BenchError(f"bench cell {cell.name} failed (exit {result.returncode}): "
-                             f"{result.stderr.strip()[-2000:]}")
+            raise BenchError(f"bench cell {cell.name} failed (exit {code}): "
+                             f"{stderr.strip()[-2000:]}")
         metrics = json.loads(metrics_path.read_text())
-        if result.returncode not in (0, 1) or metrics.get("status") == "running":
+        if code not in (0, 1) or metrics.get("status") == "running":
             # the run died without closing its record: keep what it measured, say so
-            log.error("bench cell %s crashed (exit %d); see %s", cell.name, result.returncode,
+            log.error("bench cell %s crashed (exit %d); see %s", cell.name, code,
                       record / "stderr.log")
             metrics["status"] = "crashed"
         log.info("%s: %s in %.0f s", cell.name, metrics.get("miou", metrics.get("l1")),
@@ -213,7 +222,7 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
         return cell, metrics
 
     results: dict[Cell, dict[str, Any]] = {}
-    with ThreadPoolExecutor(max_workers=max(workers, 1)) as pool:
+    with ThreadPoolExecutor(max_workers=in_flight) as pool:
         for cell, metrics in pool.map(guarded, grid):
             results[cell] = metrics
             if on_done is not None:
@@ -239,6 +248,6 @@ def _set_aside(out: Path, name: str) -> str:
     return name
 
 
-def _resume_command(record: Path, interactions: int) -> list[str]:
-    return [sys.executable, "-m", "probefield", "run", "--quiet", "--resume", str(record),
+def _resume_command(interactions: int) -> list[str]:
+    return [sys.executable, "-m", "probefield", "run", "--quiet", "--resume", RECORD,
             "--interactions", str(interactions)]

@@ -30,7 +30,14 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "'' for none), besides --strategies")
     p.add_argument("--seeds", type=int, default=3, metavar="N", help="seeds 0 .. N-1")
     p.add_argument("--interactions", type=int, default=30)
-    p.add_argument("--workers", type=int, default=1, help="cells run in parallel")
+    p.add_argument("--workers", type=int, default=1, help="cells run in parallel here; each "
+                   "cell runs with this machine's cores / WORKERS torch threads (on Ray too)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="where cells run: subprocesses here (default) or Ray tasks (needs the "
+                   "'ray' extra)")
+    p.add_argument("--address", metavar="ADDR", help="--executor ray: 'auto' (the cluster "
+                   "this machine is in), 'ray://HOST:PORT', or none for a local Ray started "
+                   "on the spot")
     p.add_argument("--geometry-s", type=float, dest="geometry_s", metavar="S")
     p.add_argument("--train-s", type=float, dest="train_s", metavar="S")
     p.add_argument("--steps-per-second", type=float, default=BENCH_STEPS_PER_SECOND,
@@ -64,7 +71,16 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from probefield.bench import report, summary
-    from probefield.bench.grid import FAILED, BenchError, Reuse, cells, run_cells, sweep
+    from probefield.bench.executors import ExecutorError, make_executor
+    from probefield.bench.grid import (
+        FAILED,
+        BenchError,
+        Reuse,
+        cell_threads,
+        cells,
+        run_cells,
+        sweep,
+    )
     from probefield.plugin_host import shared_registry
     from probefield.scenes.loading import SceneError, load_scene
     from probefield.selection.strategies import known_strategies
@@ -107,11 +123,20 @@ def run(args: argparse.Namespace) -> int:
           f"{args.seeds} seeds{swept}, plus the segment baseline on {len(baseline)} scene(s); "
           f"{args.interactions} interactions) -> {out}", flush=True)
     started = time.perf_counter()
-    progress = CellProgress(len(grid), args.workers)
+    try:
+        executor = make_executor(args.executor, out, cell_threads(args.workers), args.address)
+    except ExecutorError as exc:
+        raise CliError(str(exc)) from None
+    progress = CellProgress(len(grid), args.workers if args.executor == "local" else
+                            max(1, int(_ray_cpus() // cell_threads(args.workers))))
     reuse = Reuse()
-    results = run_cells(grid, out, interactions=args.interactions, workers=args.workers,
-                        extra=extra, on_done=progress.done, reuse=reuse,
-                        on_start=progress.start)
+    try:
+        results = run_cells(grid, out, interactions=args.interactions, workers=args.workers,
+                            extra=extra, on_done=progress.done, reuse=reuse,
+                            on_start=progress.start, executor=executor)
+    finally:
+        placement = dict(getattr(executor, "placement", {}))
+        executor.close()
     print(f"cells: {reuse.summary(len(grid))}", flush=True)
     failed = {c: m for c, m in results.items() if m.get("status") == FAILED}
     for cell, metrics in failed.items():
@@ -138,7 +163,8 @@ def run(args: argparse.Namespace) -> int:
     data = report.bench_data(results, force=force, demo_wall_s=demo_wall, command=command,
                              wall_s=time.perf_counter() - started,
                              cells={"reused": reuse.reused, "continued": reuse.continued,
-                                    "stale": reuse.stale})
+                                    "stale": reuse.stale, "placement": placement},
+                             executor=args.executor)
     print()
     print(summary.markdown_table(data["rows"]))
     if force:
@@ -201,6 +227,12 @@ class CellProgress:
         shown = "-" if value is None else f"{value:.3f}"
         print(f"  {head} {cell.name}: {metrics['status']}, {metrics.get('interactions')} "
               f"interactions, {shown}, {metrics.get('wall_s', 0):.0f} s", flush=True)
+
+
+def _ray_cpus() -> float:
+    import ray
+
+    return float(ray.cluster_resources().get("CPU", 1))
 
 
 def _check_sweeps(combos: list) -> None:

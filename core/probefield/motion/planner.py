@@ -259,10 +259,9 @@ def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
     so every path from there "collides"; after a reading it hovers a centimetre over the
     surface. The tool leaves the way it came in: a straight Cartesian retract of
     `RETRACT_M` along its own axis, else straight up (a tool that came in sideways under an
-    overhang). Only the tool links may touch on the way, only until the first
-    configuration that is free with margin, and the whole retract is taken: where the
-    model first says "clear" is where the mesh is least sure (the tool beside an edge it
-    slid down). A joint path that drags the touching tool towards the goal is never taken:
+    overhang). Only the tool links may touch on the way, only until the last configuration
+    that touches, and the whole retract is taken: where the model first says "clear" is
+    where the mesh is least sure (the tool beside an edge it slid down). A joint path that drags the touching tool towards the goal is never taken:
     it sweeps the tool across whatever it touches. A tool near (not touching) a surface
     with no straight way back plans from where it is, with the tool's cap.
     """
@@ -276,12 +275,12 @@ def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
         free = ~world.in_collision_batch(path, margin=s.margin_m)
         tool_only = ~world.in_collision_batch(path, allowed=TOOL_LINKS)
         hits = np.flatnonzero(~free)
-        # from a contact: clear from just after the last configuration that touches (a
-        # tool wholly inside the old place of an object it pushed, where the mesh still
-        # shows it, reads as free to FCL until it crosses the surface on its way out);
-        # near, not touching: clear all the way
-        first = (int(hits[-1]) + 1 if len(hits) else 0) if touching else (
-            0 if not len(hits) else len(path))
+        # clear from just after the last configuration that touches. The retract runs
+        # back along the way the tool came in, which was checked clear when it came: what
+        # it crosses now is what the tool touches, or the old place of an object the act
+        # itself moved, still in the mesh and the last capture. A tool wholly inside such
+        # a place reads as free to FCL until it crosses the surface on its way out.
+        first = int(hits[-1]) + 1 if len(hits) else 0
         if first < len(path) and tool_only[:first].all():
             chain = _few(path)
             if first == 0 and not _free(world, chain, s):
