@@ -21,6 +21,7 @@ def _cells(out) -> dict[str, dict]:
             for p in sorted((out / "runs").glob("*/metrics.json"))}
 
 
+@pytest.mark.slow  # under pytest's pipes the Ray cell's run has hung (issue 22, open)
 def test_a_bench_on_a_local_ray_gives_the_local_executors_records(run_cli, tmp_path):
     pytest.importorskip("ray")
     local = run_cli(*TINY, "--out", str(tmp_path / "local"), timeout=1500)

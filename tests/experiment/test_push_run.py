@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 from small_runs import small_run
 
 from probefield.record.run_record import RunRecord
@@ -21,3 +22,16 @@ def test_pushes_measure_stiction_and_no_transfer_knocks_the_moved_box(tmp_path) 
     contacts = metrics["contacts"]
     assert contacts["over_5n"] == 0, contacts["events"]
     assert metrics["motions"]["unplanned"] == 0
+
+
+@pytest.mark.slow
+def test_a_push_on_the_cylinders_gets_back_to_the_view(tmp_path) -> None:
+    """The bench's push-cylinders seed 0 stopped `stuck` after its first push: from the
+    pre-contact pose, just clear of the cylinder, no transfer was found; leaving along the
+    tool axis first (the mirror of the approach) finds one."""
+    from probefield.experiment.session import RunSession
+
+    metrics = RunSession.prepare(overrides={
+        "scene": "push-cylinders", "modes": ["push"], "interactions": 2, "seed": 0,
+        "threads": 2, "training.steps_per_second": 30.0}, out=tmp_path / "run").run()
+    assert metrics["status"] == "finished", metrics.get("stuck")

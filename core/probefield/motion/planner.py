@@ -152,10 +152,10 @@ def plan_transfer(
             else _solve(kinematics, pose.matrix, q0, tool))
     if goal is None:
         raise PlanningFailed("no_ik", f"{tool} pose at {np.round(pose.position, 3)} unreachable")
-    start, departure = _depart(world, q0, s, kinematics)
+    departed = _depart(world, q0, s, kinematics)
     if world.in_collision(goal, margin=s.margin_m):
         raise PlanningFailed("collision", f"{tool} at {np.round(pose.position, 3)} collides")
-    return [*departure, *_travel_to(kinematics, world, start, goal, tool, s, bool(departure))]
+    return _from_start(kinematics, world, q0, departed, goal, tool, s)
 
 
 def plan_joint_path(
@@ -170,11 +170,30 @@ def plan_joint_path(
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
     q_goal = _numpy(goal).reshape(-1)
-    start, departure = _depart(world, q0, s, kinematics)
+    departed = _depart(world, q0, s, kinematics)
     if world.in_collision(q_goal, margin=s.margin_m):
         raise PlanningFailed("collision", "the joint goal collides")
-    return [*departure, *_travel_to(kinematics, world, start, q_goal, LIFT_FRAME, s,
-                                    bool(departure))]
+    return _from_start(kinematics, world, q0, departed, q_goal, LIFT_FRAME, s)
+
+
+def _from_start(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
+                departed: tuple[NDArray, list[NDArray]], goal: NDArray, tool: str,
+                s: PlannerSettings) -> list[NDArray[np.float64]]:
+    """The departure (`_depart`'s), then the transfer to `goal`. A start just clear of a
+    surface (a pre-contact pose the arm came back to, a hair away from where it was
+    planned) is left along the tool axis too when no transfer is found from where it is:
+    the mirror of the straight approach it came in on."""
+    start, departure = departed
+    try:
+        return [*departure, *_travel_to(kinematics, world, start, goal, tool, s,
+                                        bool(departure))]
+    except PlanningFailed:
+        if departure:
+            raise
+        start, departure = _depart(world, q0, s, kinematics, always=True)
+        if not departure:
+            raise
+        return [*departure, *_travel_to(kinematics, world, start, goal, tool, s, True)]
 
 
 def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
@@ -251,7 +270,8 @@ def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDAr
 
 
 def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
-            kinematics: ArmKinematics) -> tuple[NDArray, list[NDArray]]:
+            kinematics: ArmKinematics, always: bool = False
+            ) -> tuple[NDArray, list[NDArray]]:
     """(where planning starts, waypoints to get there) when the tool starts near or in
     contact with something.
 
@@ -261,11 +281,13 @@ def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
     `RETRACT_M` along its own axis, else straight up (a tool that came in sideways under an
     overhang). Only the tool links may touch on the way, only until the last configuration
     that touches, and the whole retract is taken: where the model first says "clear" is
-    where the mesh is least sure (the tool beside an edge it slid down). A joint path that drags the touching tool towards the goal is never taken:
-    it sweeps the tool across whatever it touches. A tool near (not touching) a surface
-    with no straight way back plans from where it is, with the tool's cap.
+    where the mesh is least sure (the tool beside an edge it slid down). A joint path that
+    drags the touching tool towards the goal is never taken: it sweeps the tool across
+    whatever it touches. A tool near (not touching) a surface with no straight way back
+    plans from where it is, with the tool's cap. `always`: retract even from a start clear
+    by the full margin.
     """
-    if _travel_clear(world, q0, s)[0]:
+    if not always and _travel_clear(world, q0, s)[0]:
         return q0, []
     touching = world.in_collision(q0, margin=s.margin_m)
     if touching and world.in_collision(q0, allowed=TOOL_LINKS):
