@@ -50,32 +50,49 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
 def test_a_cell_made_by_another_config_is_rerun_not_reused(run_cli, tmp_path):
     """Reusing an output folder after a change must not report the old results: the cell
     whose config changed runs again, and its old record is kept aside, not deleted."""
+    from probefield.bench.cell_key import write_key
+    from probefield.bench.grid import keyed
+
     out = tmp_path / "bench"
-    first = ["bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds", "1",
-             "--interactions", "1", "--geometry-s", "5", "--train-s", "0.3", "--no-force",
-             "--baseline-on", "", "--out", str(out)]
-    assert run_cli(*first, timeout=600).code == 0
-    cell = out / "runs" / "tiny-test-entropy-s0"
-    before = json.loads((cell / "config.yaml").with_name("metrics.json").read_text())
-    changed = [a if a != "0.3" else "0.4" for a in first]  # training.per_interaction_s
+    options = ["--geometry-s", "4", "--train-s", "0.3"]
+    cell = Cell("tiny-test", "entropy", 0, "poke")
+    # a finished record of the same cell made with training.per_interaction_s 0.3
+    _, key, inputs = keyed(cell, 1, 1, [*options, "--steps-per-second", "30"])  # as the bench
+    record = out / "runs" / cell.name
+    record.mkdir(parents=True)
+    old = {"status": "finished", "interactions": 1, "miou": 0.123, "marker": "old"}
+    (record / "metrics.json").write_text(json.dumps(old))
+    (record / "config.yaml").write_text("training: {per_interaction_s: 0.3}\n")
+    write_key(out, cell.name, key, inputs)
+    same = ["bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds", "1",
+            "--interactions", "1", *options, "--no-force", "--baseline-on", "", "--out",
+            str(out)]
+    reused = run_cli(*same)
+    assert reused.code == 0 and "1 of 1 cells reused" in reused.stdout
+    changed = [a if a != "0.3" else "0.4" for a in same]  # training.per_interaction_s
     again = run_cli(*changed, timeout=600)
     assert again.code == 0, again.stderr
     assert "0 of 1 cells reused" in again.stdout and "moved to stale/" in again.stdout
-    assert "per_interaction_s: 0.4" in (cell / "config.yaml").read_text()
-    kept = out / "stale" / "tiny-test-entropy-s0"
-    assert json.loads((kept / "metrics.json").read_text())["wall_s"] == before["wall_s"]
-    assert "per_interaction_s: 0.3" in (kept / "config.yaml").read_text()
-
+    assert "per_interaction_s: 0.4" in (record / "config.yaml").read_text()
+    assert json.loads((record / "metrics.json").read_text())["miou"] != 0.123
+    kept = out / "stale" / cell.name
+    assert json.loads((kept / "metrics.json").read_text()) == old
 
 def test_a_failed_cell_is_reported_and_the_others_still_run(tmp_path):
-    from probefield.bench.grid import FAILED, run_cells
+    from probefield.bench.cell_key import write_key
+    from probefield.bench.grid import FAILED, keyed, run_cells
 
     bad, good = Cell("tiny-test", "entropy", 1, "no-such-mode"), Cell("tiny-test", "entropy",
                                                                         0, "poke")
-    results = run_cells([bad, good], tmp_path, interactions=1, workers=1,
-                        extra=["--geometry-s", "4", "--train-s", "0.2"])
+    extra = ["--geometry-s", "4", "--train-s", "0.2"]
+    _, key, inputs = keyed(good, 1, 1, extra)  # the good cell: a finished record to read
+    (tmp_path / "runs" / good.name).mkdir(parents=True)
+    (tmp_path / "runs" / good.name / "metrics.json").write_text(
+        json.dumps({"status": "finished", "interactions": 1, "miou": 0.5}))
+    write_key(tmp_path, good.name, key, inputs)
+    results = run_cells([bad, good], tmp_path, interactions=1, workers=1, extra=extra)
     assert results[bad]["status"] == FAILED and "no-such-mode" in results[bad]["error"]
-    assert results[good]["status"] == "finished"
+    assert results[good]["status"] == "finished"  # the bench went on after the failure
 
 
 def test_a_sweep_multiplies_the_grid_and_the_table_shows_the_swept_field(run_cli, tmp_path):
