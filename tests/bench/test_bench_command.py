@@ -203,3 +203,19 @@ def test_a_cell_that_stopped_by_itself_is_read_back_not_resumed(tmp_path):
     results = run_cells([cell], tmp_path, interactions=30, workers=1, extra=[])
     assert results[Cell("tiny-test", "segment", 0, "poke")]["marker"] == "kept"
     assert json.loads((record / "metrics.json").read_text()) == stopped
+
+
+def test_a_cells_key_reads_its_arguments_as_run_does():
+    """The bench keys a cell by the config `probefield run` makes of its arguments; it
+    reads them itself (the bench does not import the CLI), so the two must agree."""
+    from probefield.bench.cell_key import RUN_FLAGS, run_overrides
+    from probefield.cli.main import build_parser
+    from probefield.cli.run_cmd import _overrides
+    from probefield.experiment.run_config import load_run_config
+
+    args = ["--scene", "tiny-test", "--mode", "poke", "--strategy", "random", "--seed", "3",
+            "--interactions", "7", "--threads", "2", "--geometry-s", "4", "--train-s", "0.5",
+            "--steps-per-second", "30", "--set", "selection.views=all"]
+    assert set(RUN_FLAGS) <= {a for a in args if a.startswith("--")}
+    by_run = load_run_config(**_overrides(build_parser().parse_args(["run", *args])))
+    assert load_run_config(**run_overrides(args)) == by_run

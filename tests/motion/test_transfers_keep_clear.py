@@ -175,7 +175,7 @@ def test_what_the_selections_check_admits_the_transfer_finds(kinematics) -> None
     transfer to it must then find one too (a push on the cylinders had failed as
     `collision` after its target passed the check: IK restarts are random, and the two
     lifted to different configurations)."""
-    from probefield.motion.planner import TransferCheck
+    from probefield.motion.transfer_check import TransferCheck
 
     world = CollisionWorld(kinematics)
     for y in (-0.18, 0.0, 0.18):

@@ -27,16 +27,43 @@ from typing import Any
 NOT_IN_KEY = ("interactions",)
 
 
+#: The `probefield run` flags a bench cell is run with, and the run-config field of each
+#: (the bench does not import the CLI; a test checks these against `run`'s own parser).
+RUN_FLAGS = {"--scene": "scene", "--mode": "modes", "--strategy": "strategy",
+             "--seed": "seed", "--interactions": "interactions", "--threads": "threads",
+             "--geometry-s": "scan.geometry_s", "--train-s": "training.per_interaction_s",
+             "--steps-per-second": "training.steps_per_second"}
+
+
+def run_overrides(command_args: list[str]) -> dict[str, Any]:
+    """The run-config overrides of a cell's `probefield run` arguments (`RUN_FLAGS` and
+    `--set KEY=VALUE`), as `run` applies them."""
+    from probefield.experiment.run_config import parse_setting
+
+    overrides: dict[str, Any] = {}
+    settings: dict[str, Any] = {}
+    pairs = iter(command_args)
+    for flag in pairs:
+        value = next(pairs)
+        if flag == "--set":
+            key, parsed = parse_setting(value)
+            settings[key] = parsed
+        elif flag == "--mode":
+            overrides.setdefault("modes", []).append(value)
+        elif flag in RUN_FLAGS:
+            overrides[RUN_FLAGS[flag]] = value
+        else:
+            raise ValueError(f"a bench cell cannot be run with {flag!r}")
+    return {**overrides, **settings}
+
+
 def cell_inputs(command_args: list[str], code: dict[str, Any]) -> dict[str, Any]:
     """Everything the cell's record depends on, from the `probefield run` arguments it is
     run with: the resolved config, the scene's content, and `code` (`code_identity()`)."""
-    from probefield.cli.main import build_parser
-    from probefield.cli.run_cmd import _overrides
     from probefield.experiment.run_config import load_run_config
     from probefield.scenes.loading import load_scene
 
-    args = build_parser().parse_args(["run", *command_args])
-    config = load_run_config(args.config, **_overrides(args)).model_dump(mode="json")
+    config = load_run_config(**run_overrides(command_args)).model_dump(mode="json")
     for name in NOT_IN_KEY:
         config.pop(name, None)
     scene = load_scene(config["scene"]).scene.model_dump(mode="json")

@@ -72,7 +72,7 @@ class LocalExecutor:
         return _run_here(command, record)
 
     def close(self) -> None:
-        pass
+        """Nothing to release: each cell's process has ended with its run."""
 
 
 def _archive(folder: Path) -> bytes:

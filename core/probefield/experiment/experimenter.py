@@ -49,7 +49,8 @@ from probefield.field.trainer import FieldTrainer
 from probefield.maps.table_model import TableModel
 from probefield.maps.view_maps import ViewMaps
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.motion.planner import NO_CLEAR_PATH, TransferCheck
+from probefield.motion.planner import NO_CLEAR_PATH
+from probefield.motion.transfer_check import TransferCheck
 from probefield.record.interaction import Interaction, RecordedLabel
 from probefield.record.run_record import RunRecord
 from probefield.robot.backend import RobotBackend, contact_monitor_of, simulator_of

@@ -14,7 +14,7 @@ from probefield.experiment.run_state import RunState
 from probefield.maps.view_maps import ViewMaps
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.motion.planner import TransferCheck
+from probefield.motion.transfer_check import TransferCheck
 from probefield.record.interaction import Interaction
 from probefield.selection.selection_step import Selection, select_from_views
 from probefield_sdk import InteractionFailed, Pose
