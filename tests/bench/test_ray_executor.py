@@ -46,7 +46,8 @@ def test_without_ray_the_ray_executor_says_how_to_install_it(run_cli, tmp_path):
     assert result.code == 2 and 'pip install -e ".[ray]"' in result.stderr
 
 
-WRITE = ("import pathlib, sys; p = pathlib.Path(sys.argv[1]); p.mkdir(exist_ok=True); "
+WRITE = ("import pathlib, sys; p = pathlib.Path(sys.argv[1]); "
+         "p.mkdir(parents=True, exist_ok=True); "
          "old = (p / 'log').read_text() if (p / 'log').exists() else ''; "
          "(p / 'log').write_text(old + 'ran\\n')")
 
