@@ -45,7 +45,7 @@ def bench_data(results: Mapping[Cell, Mapping[str, Any]], *, force: Any, demo_wa
 
 
 def _small(metrics: Mapping[str, Any]) -> dict[str, Any]:
-    out = {k: v for k, v in metrics.items()}
+    out = dict(metrics)
     contacts = out.get("contacts")
     if isinstance(contacts, Mapping):
         out["contacts"] = {k: v for k, v in contacts.items() if k not in LEFT_OUT}

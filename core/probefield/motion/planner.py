@@ -231,15 +231,16 @@ def _travel_clear(world: CollisionWorld, q: NDArray, s: PlannerSettings) -> NDAr
     return ~world.in_collision_batch(np.atleast_2d(q), margin=s.margin_m, tool_margin=s.margin_m)
 
 
-def _axis_path(kinematics: ArmKinematics, q: NDArray, distance: float, s: PlannerSettings
-               ) -> NDArray:
-    """Joint configurations moving the tool straight back `distance` along its own axis
-    from `q` (first row `q`), by differential IK."""
+def _straight(kinematics: ArmKinematics, q: NDArray, s: PlannerSettings, *,
+              back: float = 0.0, up: float = 0.0) -> NDArray:
+    """Joint configurations moving the tool in a straight line from `q` (first row `q`),
+    by differential IK: `back` metres back along its own axis, then `up` metres up."""
     hand = kinematics.link_transforms_numpy(q)[kinematics.frame_index[LIFT_FRAME], 0]
-    back = hand.copy()
-    back[:3, 3] -= distance * hand[:3, 2]  # every tool frame's +z is the tool axis
+    goal = hand.copy()
+    goal[:3, 3] -= back * hand[:3, 2]  # every tool frame's +z is the tool axis
+    goal[2, 3] += up
     ik = DifferentialIK(kinematics, LIFT_FRAME)
-    return np.concatenate([q[None], ik.cartesian_path(q, back, s.act_steps)])
+    return np.concatenate([q[None], ik.cartesian_path(q, goal, s.act_steps)])
 
 
 def _few(path: NDArray, segments: int = AXIS_SEGMENTS) -> list[NDArray]:
@@ -262,7 +263,7 @@ def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDAr
     """
     if _travel_clear(world, goal, s)[0]:
         return [goal]
-    back = _axis_path(kinematics, goal, APPROACH_M, s)[::-1]
+    back = _straight(kinematics, goal, s, back=APPROACH_M)[::-1]
     chain = _few(back)
     if not _travel_clear(world, chain[0], s)[0] or not _free(world, chain, s):
         return [goal]
@@ -318,12 +319,8 @@ def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
 def _escape_paths(q0: NDArray, s: PlannerSettings, kinematics: ArmKinematics
                   ) -> list[NDArray]:
     """Straight tool motions out of a contact: back along the tool axis, then up."""
-    hand = kinematics.link_transforms_numpy(q0)[kinematics.frame_index[LIFT_FRAME], 0]
-    up = hand.copy()
-    up[2, 3] += ESCAPE_LIFT_M
-    ik = DifferentialIK(kinematics, LIFT_FRAME)
-    return [_axis_path(kinematics, q0, RETRACT_M, s),
-            np.concatenate([q0[None], ik.cartesian_path(q0, up, s.act_steps)])]
+    return [_straight(kinematics, q0, s, back=RETRACT_M),
+            _straight(kinematics, q0, s, up=ESCAPE_LIFT_M)]
 
 
 def _solve(kinematics: ArmKinematics, pose: NDArray, seed: NDArray, tool: str
