@@ -182,7 +182,7 @@ def test_what_the_selections_check_admits_the_transfer_finds(kinematics) -> None
         cylinder = trimesh.creation.cylinder(radius=0.0375, height=0.1)
         cylinder.apply_translation((0.5, y, 0.05))
         world.add_mesh(f"cylinder{y}", cylinder)
-    check = TransferCheck(kinematics, world)
+    check = TransferCheck(kinematics, world).for_tool("push_tip")
     rng = np.random.default_rng(0)
     admitted = 0
     for i in range(60):
@@ -200,3 +200,34 @@ def test_what_the_selections_check_admits_the_transfer_finds(kinematics) -> None
         torch.manual_seed(10_000 + i)  # the transfer runs later, with other random restarts
         plan_transfer(kinematics, world, READY, pose, "push_tip", goal_q=q[0].double().numpy())
     assert admitted >= 10
+
+
+def test_beside_a_reading_only_the_reading_tool_comes_close(kinematics) -> None:
+    """A spectrometer reads 5.5 cm over a box; the probe tip, 3.4 cm to its side, hangs
+    7 mm over a taller rim there (a mug's beside a box's edge). The tools' 4 mm cap is
+    the spectrometer's alone: the tip keeps the full centimetre, so the pose is refused,
+    by the transfer and by the selection's check alike; without the rim it is taken."""
+    from probefield.motion.transfer_check import TransferCheck
+
+    down = Pose.approaching([0.5, 0.0, 0.05 + 0.055], DOWN)
+    torch.manual_seed(0)
+    q, ok = kinematics.solve_ik(down.matrix[None], seeds=torch.as_tensor(READY),
+                                tool="spectrometer")
+    assert bool(ok[0])
+    goal = q[0].double().numpy()
+    tip_at = tip(kinematics, goal)[:3, 3]
+    assert np.linalg.norm(tip_at[:2] - down.position[:2]) > 0.03  # the tip is to the side
+    world = CollisionWorld(kinematics)
+    box = trimesh.creation.box((0.3, 0.3, 0.05))
+    box.apply_translation((0.5, 0.0, 0.025))
+    world.add_mesh("box", box)
+    path = plan_transfer(kinematics, world, READY, down, "spectrometer", goal_q=goal)
+    assert np.allclose(path[-1], goal)
+    rim = trimesh.creation.box((0.02, 0.02, 0.02))
+    rim.apply_translation((*tip_at[:2], tip_at[2] - 0.008 - 0.007 - 0.01))  # 7 mm under it
+    world.add_mesh("rim", rim)
+    assert not world.in_collision(goal, margin=0.01)  # every tool link capped: admitted
+    with pytest.raises(PlanningFailed) as refused:
+        plan_transfer(kinematics, world, READY, down, "spectrometer", goal_q=goal)
+    assert refused.value.reason == "collision"
+    assert TransferCheck(kinematics, world).for_tool("spectrometer").path_collides(READY, goal)

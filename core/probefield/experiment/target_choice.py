@@ -74,7 +74,7 @@ class TargetChooser:
         chosen = None
         for _ in range(SELECTION_ROUNDS):  # each round masks the candidates that failed
             chosen = select_from_views(queries, mode.strategy, mode.feasibility,
-                                       self.kinematics, self.transfer_check,
+                                       self.kinematics, self.transfer_check.for_tool(tool),
                                        self.robot.backend.joint_positions(), pose_for_target,
                                        tool=tool, candidates=self.config.selection.candidates,
                                        rng=self.rng)

@@ -47,10 +47,15 @@ log = logging.getLogger(__name__)
 TABLE = "table"
 #: Links of the tool that touch or hover close over what the robot measures.
 TOOL_LINKS = frozenset({"poke_tip", "spectrometer", "thermometer", "wrist_camera"})
+#: Tool frames that have no capsules of their own, and the link that carries them.
+CARRIER = {"push_tip": "poke_tip"}
 #: Their clearance is capped at this by default: a spectrometer reads 5.5 cm from a surface,
 #: where the probe tip passes within a centimetre of it by design. The arm keeps the full
 #: margin; the planner asks for the full margin for the tool too (`tool_margin`) except on
-#: the straight stretches along the tool axis into and out of such a pose.
+#: the straight stretches along the tool axis into and out of such a pose. A query that names
+#: the tool that measures (`measuring`) caps only that tool's link: the others keep the full
+#: margin, since nothing brings them close to a surface by design (the probe tip brushing
+#: a mug's rim beside a spectrometer reading did).
 TOOL_MARGIN_M = 0.004
 
 
@@ -138,7 +143,7 @@ class CollisionWorld:
         self.radii = np.array([c.radius for c in self.capsules])
         self.tool_margin = float(tool_margin)
         self._is_tool = np.isin(self.links, list(TOOL_LINKS))
-        self._objects: dict[tuple[float, float], list[fcl.CollisionObject]] = {}
+        self._objects: dict[tuple[float, ...], list[fcl.CollisionObject]] = {}
         self._obstacles: dict[str, _Obstacle] = {}
         self._env_masks: dict[tuple[str, frozenset[str]], NDArray[np.bool_]] = {}
         if table is not None:
@@ -176,17 +181,18 @@ class CollisionWorld:
         """Names of the obstacles in the world."""
         return tuple(self._obstacles)
 
-    def _margins(self, margin: float, tool_margin: float | None = None) -> NDArray[np.float64]:
+    def _margins(self, margin: float, tool_margin: float | None = None,
+                 measuring: str | None = None) -> NDArray[np.float64]:
         """Per capsule clearance: `margin`, but at most `tool_margin` (default: the world's
-        cap) for the tool links."""
+        cap) for the tool links, or with `measuring` for that tool's link only."""
         cap = self.tool_margin if tool_margin is None else tool_margin
-        return np.where(self._is_tool, min(margin, cap), margin)
+        capped = self._is_tool if measuring is None else (
+            self.links == CARRIER.get(measuring, measuring))
+        return np.where(capped, min(margin, cap), margin)
 
-    def _fcl_capsules(self, margin: float, tool_margin: float | None = None
-                      ) -> list[fcl.CollisionObject]:
-        """FCL objects of the capsules inflated by their margins, cached per margin pair."""
-        margins = self._margins(margin, tool_margin)
-        key = (round(margin, 6), round(float(margins[self._is_tool].max(initial=0.0)), 6))
+    def _fcl_capsules(self, margins: NDArray[np.float64]) -> list[fcl.CollisionObject]:
+        """FCL objects of the capsules inflated by their margins, cached per margins."""
+        key = tuple(np.round(margins, 6).tolist())
         if key not in self._objects:
             objects = []
             for capsule, grow in zip(self.capsules, margins, strict=True):
@@ -284,19 +290,22 @@ class CollisionWorld:
         allowed: frozenset[str] | set[str] = frozenset(),
         margin: float = 0.0,
         tool_margin: float | None = None,
+        measuring: str | None = None,
     ) -> Bool[np.ndarray, " n"]:
         """Whether each configuration collides; capsules grow by `margin` [m] for the
         environment (a clearance; for the tool links at most `tool_margin`, by default the
-        world's cap), while self-collision uses the true radii."""
+        world's cap; with `measuring`, a tool frame, only for the link that carries it),
+        while self-collision uses the true radii."""
         allowed = frozenset(allowed)
         frames, p0, p1 = self._placed(q)
         hit = (self._pair_gaps(p0, p1, self.self_pairs) < 0.0).any(axis=1)
         if not self._obstacles:
             return hit
-        radius = self.radii + self._margins(margin, tool_margin)
+        margins = self._margins(margin, tool_margin, measuring)
+        radius = self.radii + margins
         lo = np.minimum(p0, p1) - radius[:, None]  # (N, C, 3)
         hi = np.maximum(p0, p1) + radius[:, None]
-        objects = self._fcl_capsules(margin, tool_margin)
+        objects = self._fcl_capsules(margins)
         request = fcl.CollisionRequest()
         for obstacle in self._obstacles.values():
             near = ((lo <= obstacle.hi).all(-1) & (hi >= obstacle.lo).all(-1)
@@ -311,10 +320,11 @@ class CollisionWorld:
         return hit
 
     def in_collision(self, q: ArrayOrTensor, allowed: frozenset[str] | set[str] = frozenset(),
-                     margin: float = 0.0, tool_margin: float | None = None) -> bool:
+                     margin: float = 0.0, tool_margin: float | None = None,
+                     measuring: str | None = None) -> bool:
         """Whether one configuration (7,) collides (see `in_collision_batch`)."""
         return bool(self.in_collision_batch(np.asarray(q)[None], allowed, margin,
-                                            tool_margin)[0])
+                                            tool_margin, measuring)[0])
 
     def min_distance(self, q: ArrayOrTensor,
                      allowed: frozenset[str] | set[str] = frozenset()) -> float:
@@ -326,7 +336,7 @@ class CollisionWorld:
         allowed = frozenset(allowed)
         frames, p0, p1 = self._placed(np.asarray(q)[None] if np.ndim(q) == 1 else q)
         best = float(self._pair_gaps(p0, p1, self.self_pairs).min(initial=math.inf))
-        objects = self._fcl_capsules(0.0)
+        objects = self._fcl_capsules(self._margins(0.0))
         for obstacle in self._obstacles.values():
             for c in np.nonzero(self._env_checked(obstacle.name, allowed))[0]:
                 obj = objects[c]
@@ -345,8 +355,8 @@ class CollisionWorld:
         return a + np.linspace(0.0, 1.0, steps + 1)[:, None] * (b - a)
 
     def swept(self, q_from: ArrayOrTensor, q_to: ArrayOrTensor, max_step_rad: float = 0.05,
-              margin: float = 0.0, tool_margin: float | None = None
-              ) -> Float[np.ndarray, "steps dof"]:
+              margin: float = 0.0, tool_margin: float | None = None,
+              measuring: str | None = None) -> Float[np.ndarray, "steps dof"]:
         """Waypoints of the straight joint path, ends included, dense enough that between
         two consecutive ones no capsule moves more than its radius plus its `margin`.
 
@@ -360,7 +370,7 @@ class CollisionWorld:
         _, p0, p1 = self._placed(coarse)
         moved = np.maximum(np.linalg.norm(np.diff(p0, axis=0), axis=-1),
                            np.linalg.norm(np.diff(p1, axis=0), axis=-1))  # (N-1, C)
-        reach = self.radii + self._margins(margin, tool_margin)
+        reach = self.radii + self._margins(margin, tool_margin, measuring)
         splits = np.maximum(1, np.ceil((moved / reach).max(axis=1))).astype(int)
         parts = [coarse[:1]]
         for k, a, b in zip(splits, coarse[:-1], coarse[1:], strict=True):
@@ -375,9 +385,12 @@ class CollisionWorld:
         margin: float = 0.01,
         allowed: frozenset[str] | set[str] = frozenset(),
         tool_margin: float | None = None,
+        measuring: str | None = None,
     ) -> bool:
         """Whether the straight joint path collides anywhere along its swept volume
-        (`swept`), with `margin` [m] of clearance to the environment (`tool_margin` as in
-        `in_collision_batch`); all waypoints go through one batched check."""
-        waypoints = self.swept(q_from, q_to, max_step_rad, margin, tool_margin)
-        return bool(self.in_collision_batch(waypoints, allowed, margin, tool_margin).any())
+        (`swept`), with `margin` [m] of clearance to the environment (`tool_margin` and
+        `measuring` as in `in_collision_batch`); all waypoints go through one batched
+        check."""
+        waypoints = self.swept(q_from, q_to, max_step_rad, margin, tool_margin, measuring)
+        return bool(self.in_collision_batch(waypoints, allowed, margin, tool_margin,
+                                            measuring).any())

@@ -125,9 +125,9 @@ def plan_interaction(
     q_pre = _solve(kinematics, pre.matrix, q0, tool)
     if q_pre is None:
         raise PlanningFailed("no_ik", f"pre-contact pose at {pre.position} unreachable")
-    if world.in_collision(q_pre, margin=s.margin_m):
+    if world.in_collision(q_pre, margin=s.margin_m, measuring=tool):
         raise PlanningFailed("collision", "the pre-contact configuration collides")
-    vias = _transfer_vias(kinematics, world, q0, q_pre, tool, s)
+    vias = _transfer_vias(kinematics, world, q0, q_pre, tool, s, measuring=tool)
     transfer = _waypoints(world, [q0, *vias, q_pre], s.max_step_rad)
     travel = standoff_m + act_distance_m
     act = _act_path(kinematics, world, q_pre, pre, approach, travel, tool, s)
@@ -153,32 +153,36 @@ def plan_transfer(
     if goal is None:
         raise PlanningFailed("no_ik", f"{tool} pose at {np.round(pose.position, 3)} unreachable")
     departed = _depart(world, q0, s, kinematics)
-    if world.in_collision(goal, margin=s.margin_m):
+    if world.in_collision(goal, margin=s.margin_m, measuring=tool):
         raise PlanningFailed("collision", f"{tool} at {np.round(pose.position, 3)} collides")
-    return _from_start(kinematics, world, q0, departed, goal, tool, s)
+    return _from_start(kinematics, world, q0, departed, goal, tool, s, measuring=tool)
 
 
 def plan_joint_path(
     kinematics: ArmKinematics, world: CollisionWorld, q_current: ArrayOrTensor,
     goal: ArrayOrTensor, settings: PlannerSettings | None = None,
+    measuring: str | None = None,
 ) -> list[NDArray[np.float64]]:
     """Joint configurations (vias, then `goal`) of a checked transfer to a joint goal.
 
     The scan's views and the experiment loop's return to its view are joint goals; like
-    `plan_transfer`, every returned segment passed the path check.
+    `plan_transfer`, every returned segment passed the path check. `measuring`: the tool
+    that measures at `goal` (the selection's check of a target's joint solution), whose
+    link alone keeps the tool's capped clearance there; None caps every tool link.
     """
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
     q_goal = _numpy(goal).reshape(-1)
     departed = _depart(world, q0, s, kinematics)
-    if world.in_collision(q_goal, margin=s.margin_m):
+    if world.in_collision(q_goal, margin=s.margin_m, measuring=measuring):
         raise PlanningFailed("collision", "the joint goal collides")
-    return _from_start(kinematics, world, q0, departed, q_goal, LIFT_FRAME, s)
+    return _from_start(kinematics, world, q0, departed, q_goal, LIFT_FRAME, s, measuring)
 
 
 def _from_start(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
                 departed: tuple[NDArray, list[NDArray]], goal: NDArray, tool: str,
-                s: PlannerSettings) -> list[NDArray[np.float64]]:
+                s: PlannerSettings, measuring: str | None = None
+                ) -> list[NDArray[np.float64]]:
     """The departure (`_depart`'s), then the transfer to `goal`. A start just clear of a
     surface (a pre-contact pose the arm came back to, a hair away from where it was
     planned) is left along the tool axis too when no transfer is found from where it is:
@@ -186,19 +190,20 @@ def _from_start(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
     start, departure = departed
     try:
         return [*departure, *_travel_to(kinematics, world, start, goal, tool, s,
-                                        bool(departure))]
+                                        bool(departure), measuring)]
     except PlanningFailed:
         if departure:
             raise
         start, departure = _depart(world, q0, s, kinematics, always=True)
         if not departure:
             raise
-        return [*departure, *_travel_to(kinematics, world, start, goal, tool, s, True)]
+        return [*departure, *_travel_to(kinematics, world, start, goal, tool, s, True,
+                                        measuring)]
 
 
 def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
-               goal: NDArray, tool: str, s: PlannerSettings, departed: bool
-               ) -> list[NDArray]:
+               goal: NDArray, tool: str, s: PlannerSettings, departed: bool,
+               measuring: str | None = None) -> list[NDArray]:
     """The vias and the goal of a transfer from `start` (free of contact).
 
     The tool links travel with the arm's full margin; only the last stretch into a goal
@@ -206,16 +211,17 @@ def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
     clearance. When no transfer keeps the full margin, one that keeps the tool's cap (as
     close as a reading pose itself) is taken: still checked, only closer. A refusal after
     a departure from a contact is `no_clear_path`: the arm, still close to what it touched,
-    has no checked way anywhere from there.
+    has no checked way anywhere from there. With `measuring`, the cap is that tool's only.
     """
-    approach = _final_approach(kinematics, world, goal, s)
+    approach = _final_approach(kinematics, world, goal, s, measuring)
     tries = [(approach, s.margin_m), (approach, None)]
     if len(approach) > 1:
         tries.append(([goal], None))
     refused: PlanningFailed | None = None
     for ending, tool_margin in tries:
         try:
-            vias = _transfer_vias(kinematics, world, start, ending[0], tool, s, tool_margin)
+            vias = _transfer_vias(kinematics, world, start, ending[0], tool, s, tool_margin,
+                                  measuring)
         except PlanningFailed as exc:
             refused = exc
             continue
@@ -251,7 +257,7 @@ def _few(path: NDArray, segments: int = AXIS_SEGMENTS) -> list[NDArray]:
 
 
 def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDArray,
-                    s: PlannerSettings) -> list[NDArray]:
+                    s: PlannerSettings, measuring: str | None = None) -> list[NDArray]:
     """[goal] for a goal clear by the full margin; else the configurations of a straight
     approach along the tool axis, from `APPROACH_M` back (clear by the full margin) to the
     goal, each segment checked with the tool's cap.
@@ -265,7 +271,8 @@ def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDAr
         return [goal]
     back = _straight(kinematics, goal, s, back=APPROACH_M)[::-1]
     chain = _few(back)
-    if not _travel_clear(world, chain[0], s)[0] or not _free(world, chain, s):
+    if not _travel_clear(world, chain[0], s)[0] or not _free(world, chain, s,
+                                                             measuring=measuring):
         return [goal]
     return chain
 
@@ -330,24 +337,26 @@ def _solve(kinematics: ArmKinematics, pose: NDArray, seed: NDArray, tool: str
 
 
 def _free(world: CollisionWorld, chain: list[NDArray], s: PlannerSettings,
-          tool_margin: float | None = None) -> bool:
+          tool_margin: float | None = None, measuring: str | None = None) -> bool:
     return not any(world.path_collides(a, b, s.max_step_rad, s.margin_m,
-                                       tool_margin=tool_margin)
+                                       tool_margin=tool_margin, measuring=measuring)
                    for a, b in itertools.pairwise(chain))
 
 
 def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
                    q_pre: NDArray, tool: str, s: PlannerSettings,
-                   tool_margin: float | None = None) -> list[NDArray]:
+                   tool_margin: float | None = None, measuring: str | None = None
+                   ) -> list[NDArray]:
     """Via configurations of a free transfer: none if the straight line is free.
 
     Tries, in order: the straight line; lifting the tool (then the probe tip) to
     `safe_height_m` above the start and above the target (same orientations); then
     `random_tries` random vias around the midpoint, alone and combined with the lifts.
     Raises PlanningFailed('collision').
-    `tool_margin` is the tool links' clearance (default: the world's cap).
+    `tool_margin` is the tool links' clearance (default: the world's cap; with `measuring`,
+    that tool's link's only).
     """
-    if _free(world, [q0, q_pre], s, tool_margin):
+    if _free(world, [q0, q_pre], s, tool_margin, measuring):
         return []
     lift_sets: list[list[NDArray]] = []
     # the tool's own frame lifted, and the probe tip's (what the selection's check lifts:
@@ -356,8 +365,8 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
         lifts: list[NDArray] = []
         for q_end in (q0, q_pre):
             lifted = _lifted(kinematics, q_end, frame, s.safe_height_m)
-            if lifted is not None and not world.in_collision(lifted, margin=s.margin_m,
-                                                             tool_margin=tool_margin):
+            if lifted is not None and not world.in_collision(
+                    lifted, margin=s.margin_m, tool_margin=tool_margin, measuring=measuring):
                 lifts.append(lifted)
         if lifts:
             lift_sets.append(lifts)
@@ -373,10 +382,10 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
         via = np.clip(centre + s.via_noise_rad * rng.standard_normal(len(q0)), lower, upper)
         candidates.append([via] if not lifts else [lifts[0], via, lifts[-1]])
     for vias in candidates:
-        if any(world.in_collision(v, margin=s.margin_m, tool_margin=tool_margin)
-               for v in vias):
+        if any(world.in_collision(v, margin=s.margin_m, tool_margin=tool_margin,
+                                  measuring=measuring) for v in vias):
             continue
-        if _free(world, [q0, *vias, q_pre], s, tool_margin):
+        if _free(world, [q0, *vias, q_pre], s, tool_margin, measuring):
             log.debug("transfer found with %d vias", len(vias))
             return vias
     raise PlanningFailed("collision", "no collision-free transfer found")

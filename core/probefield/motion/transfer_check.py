@@ -20,14 +20,21 @@ class TransferCheck:
     """
 
     def __init__(self, kinematics: ArmKinematics, world: CollisionWorld,
-                 settings: PlannerSettings | None = None) -> None:
+                 settings: PlannerSettings | None = None, tool: str | None = None) -> None:
         self.kinematics = kinematics
         self.world = world
         self.settings = replace(settings or PlannerSettings(), random_tries=0)
+        self.tool = tool
+
+    def for_tool(self, tool: str) -> TransferCheck:
+        """The same check for candidates `tool` measures at: as in the transfer that
+        would run, only that tool's link keeps the capped clearance at the goal."""
+        return TransferCheck(self.kinematics, self.world, self.settings, tool)
 
     def path_collides(self, q_from: ArrayOrTensor, q_to: ArrayOrTensor) -> bool:
         try:
-            plan_joint_path(self.kinematics, self.world, q_from, q_to, self.settings)
+            plan_joint_path(self.kinematics, self.world, q_from, q_to, self.settings,
+                            measuring=self.tool)
         except PlanningFailed:
             return True
         return False
