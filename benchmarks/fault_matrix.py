@@ -20,6 +20,7 @@ import json
 import logging
 import multiprocessing
 import platform
+import subprocess
 import sys
 import tempfile
 import time
@@ -52,9 +53,22 @@ def table(runs: list[FaultRun]) -> str:
     return "\n".join(lines)
 
 
+def _commit() -> str:
+    """The commit the matrix ran on (with `+changes` for an uncommitted tree)."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=here, capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+changes" if dirty.strip() else "")
+
+
 def write_json(path: Path, runs: list[FaultRun], *, update: bool, seed: int) -> None:
     """The matrix as JSON; with `update`, this invocation's modes replace theirs in `path`."""
-    command = "python " + " ".join(sys.argv)
+    command = f"python {' '.join(sys.argv)}  # commit {_commit()}"
     rows, commands = [r.as_dict() for r in runs], [command]
     if update and path.exists():
         old = json.loads(path.read_text())
