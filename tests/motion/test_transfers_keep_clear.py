@@ -205,8 +205,10 @@ def test_what_the_selections_check_admits_the_transfer_finds(kinematics) -> None
 def test_beside_a_reading_only_the_reading_tool_comes_close(kinematics) -> None:
     """A spectrometer reads 5.5 cm over a box; the probe tip, 3.4 cm to its side, hangs
     7 mm over a taller rim there (a mug's beside a box's edge). The tools' 4 mm cap is
-    the spectrometer's alone: the tip keeps the full centimetre, so the pose is refused,
-    by the transfer and by the selection's check alike; without the rim it is taken."""
+    the probe's for a press or a push alone: at a reading every link keeps the full
+    centimetre, so the pose is refused, by the transfer and by the selection's check
+    alike; without the rim it is taken. The same rim 7 mm under the tip of a press's
+    pre-contact pose is within its cap."""
     from probefield.motion.transfer_check import TransferCheck
 
     down = Pose.approaching([0.5, 0.0, 0.05 + 0.055], DOWN)
@@ -231,3 +233,6 @@ def test_beside_a_reading_only_the_reading_tool_comes_close(kinematics) -> None:
         plan_transfer(kinematics, world, READY, down, "spectrometer", goal_q=goal)
     assert refused.value.reason == "collision"
     assert TransferCheck(kinematics, world).for_tool("spectrometer").path_collides(READY, goal)
+    assert not world.in_collision(goal, margin=0.01, measuring="poke_tip")
+    assert not world.in_collision(goal, margin=0.01, measuring="push_tip")
+    assert world.in_collision(goal, margin=0.01, measuring="thermometer")

@@ -49,13 +49,17 @@ TABLE = "table"
 TOOL_LINKS = frozenset({"poke_tip", "spectrometer", "thermometer", "wrist_camera"})
 #: Tool frames that have no capsules of their own, and the link that carries them.
 CARRIER = {"push_tip": "poke_tip"}
+#: Links made to touch what they measure (the probe's rod and tip): the only ones a query
+#: that names the measuring tool still caps, and only when that tool is theirs.
+CONTACT_LINKS = frozenset({"poke_tip"})
 #: Their clearance is capped at this by default: a spectrometer reads 5.5 cm from a surface,
 #: where the probe tip passes within a centimetre of it by design. The arm keeps the full
 #: margin; the planner asks for the full margin for the tool too (`tool_margin`) except on
 #: the straight stretches along the tool axis into and out of such a pose. A query that names
-#: the tool that measures (`measuring`) caps only that tool's link: the others keep the full
-#: margin, since nothing brings them close to a surface by design (the probe tip brushing
-#: a mug's rim beside a spectrometer reading did).
+#: the tool that measures (`measuring`) caps only the probe, and only for a press or a push
+#: (`CONTACT_LINKS`): a reading tool stands 5 cm off its surface and nothing brings the
+#: other links close by design (the probe tip brushing a mug's rim beside a spectrometer
+#: reading did, and the spectrometer's body a box's edge beside the mug it read).
 TOOL_MARGIN_M = 0.004
 
 
@@ -184,10 +188,12 @@ class CollisionWorld:
     def _margins(self, margin: float, tool_margin: float | None = None,
                  measuring: str | None = None) -> NDArray[np.float64]:
         """Per capsule clearance: `margin`, but at most `tool_margin` (default: the world's
-        cap) for the tool links, or with `measuring` for that tool's link only."""
+        cap) for the tool links; with `measuring`, a tool frame, only for the probe when it
+        is that tool's (`CONTACT_LINKS`)."""
         cap = self.tool_margin if tool_margin is None else tool_margin
+        link = CARRIER.get(measuring, measuring)
         capped = self._is_tool if measuring is None else (
-            self.links == CARRIER.get(measuring, measuring))
+            (self.links == link) & (link in CONTACT_LINKS))
         return np.where(capped, min(margin, cap), margin)
 
     def _fcl_capsules(self, margins: NDArray[np.float64]) -> list[fcl.CollisionObject]:
@@ -294,8 +300,8 @@ class CollisionWorld:
     ) -> Bool[np.ndarray, " n"]:
         """Whether each configuration collides; capsules grow by `margin` [m] for the
         environment (a clearance; for the tool links at most `tool_margin`, by default the
-        world's cap; with `measuring`, a tool frame, only for the link that carries it),
-        while self-collision uses the true radii."""
+        world's cap; with `measuring`, a tool frame, only for the probe and only when it is
+        that tool's), while self-collision uses the true radii."""
         allowed = frozenset(allowed)
         frames, p0, p1 = self._placed(q)
         hit = (self._pair_gaps(p0, p1, self.self_pairs) < 0.0).any(axis=1)

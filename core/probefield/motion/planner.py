@@ -167,8 +167,9 @@ def plan_joint_path(
 
     The scan's views and the experiment loop's return to its view are joint goals; like
     `plan_transfer`, every returned segment passed the path check. `measuring`: the tool
-    that measures at `goal` (the selection's check of a target's joint solution), whose
-    link alone keeps the tool's capped clearance there; None caps every tool link.
+    that measures at `goal` (the selection's check of a target's joint solution): the
+    capped clearance is then the probe's alone, for a press or a push (`CONTACT_LINKS`);
+    None caps every tool link.
     """
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
@@ -211,7 +212,8 @@ def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
     clearance. When no transfer keeps the full margin, one that keeps the tool's cap (as
     close as a reading pose itself) is taken: still checked, only closer. A refusal after
     a departure from a contact is `no_clear_path`: the arm, still close to what it touched,
-    has no checked way anywhere from there. With `measuring`, the cap is that tool's only.
+    has no checked way anywhere from there. With `measuring`, the cap is the probe's only,
+    when it is the measuring tool.
     """
     approach = _final_approach(kinematics, world, goal, s, measuring)
     tries = [(approach, s.margin_m), (approach, None)]
@@ -354,7 +356,7 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
     `random_tries` random vias around the midpoint, alone and combined with the lifts.
     Raises PlanningFailed('collision').
     `tool_margin` is the tool links' clearance (default: the world's cap; with `measuring`,
-    that tool's link's only).
+    as in `CollisionWorld.in_collision_batch`).
     """
     if _free(world, [q0, q_pre], s, tool_margin, measuring):
         return []

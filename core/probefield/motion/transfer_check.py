@@ -27,8 +27,8 @@ class TransferCheck:
         self.tool = tool
 
     def for_tool(self, tool: str) -> TransferCheck:
-        """The same check for candidates `tool` measures at: as in the transfer that
-        would run, only that tool's link keeps the capped clearance at the goal."""
+        """The same check for candidates `tool` measures at, with the clearances of the
+        transfer that would run (the capped one for the probe of a press or a push only)."""
         return TransferCheck(self.kinematics, self.world, self.settings, tool)
 
     def path_collides(self, q_from: ArrayOrTensor, q_to: ArrayOrTensor) -> bool:
