@@ -295,23 +295,21 @@ def test_hover_and_read_on_fake_robot_labels_the_material() -> None:
     assert trace.mode == "spectro" and trace.channels["counts"].shape == (4, 18)
     assert trace.units["counts"] == "counts"
     assert list(trace.channels["wavelength_nm"]) == list(WAVELENGTHS_NM)
-    (tool, reading_pose), (_, retreat_pose) = robot.moves
+    [(tool, reading_pose)] = robot.moves  # no retreat: the host's transfer leaves from here
     assert tool == "spectrometer"
     assert np.allclose(reading_pose.position, point + SpectroSettings().standoff_m * normal)
     assert np.allclose(reading_pose.rotation[:, 2], -normal), "window must face the surface"
-    assert retreat_pose.position[2] > reading_pose.position[2]
     assert MaterialConverter().convert(trace).value == MATERIALS.index("cotton")
 
 
-def test_primitive_retreats_when_the_sensor_fails() -> None:
+def test_a_failed_reading_raises_with_the_arm_at_the_reading_pose() -> None:
     point, normal = np.zeros(3), np.array([0.0, -1.0, 0.0])
     robot = FakeRobot(surface_point=point, surface_normal=normal,
                       sensors={"spectrometer": np.full(18, np.nan)})
     with pytest.raises(InvalidReading):
         HoverAndRead().execute(robot, InteractionTarget(point, normal), SpectrometerSensor())
-    assert len(robot.moves) == 2
-    s = SpectroSettings()
-    assert np.allclose(robot.moves[-1][1].position, point + (s.standoff_m + s.retreat_m) * normal)
+    [(_, where)] = robot.moves  # the host's return leaves from the reading pose
+    assert np.allclose(where.position, point + SpectroSettings().standoff_m * normal)
 
 
 # -- hardware drivers against fakes --------------------------------------------------

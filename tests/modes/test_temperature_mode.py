@@ -71,23 +71,21 @@ def test_hover_over_a_42_degree_surface_gives_a_42_degree_label() -> None:
         robot, InteractionTarget(point, normal), IRThermometer(settings)
     )
     assert trace.mode == "temperature" and trace.channels["temperature"].shape == (6,)
-    (tool, hover), (_, retreat) = robot.moves
+    [(tool, hover)] = robot.moves  # no retreat: the host's transfer leaves from here
     assert tool == "thermometer"
     assert np.allclose(hover.position, point + TemperatureSettings().standoff_m * normal)
     assert np.allclose(hover.rotation[:, 2], -normal), "the lens must look at the surface"
-    back_off = settings.standoff_m + settings.retreat_m
-    assert np.allclose(retreat.position, point + back_off * normal)
     label = MeanTemperature(settings).convert(trace)
     assert label.value == pytest.approx(42.0, abs=0.1) and label.confidence > 0.9
 
 
-def test_nan_from_the_thermometer_is_an_invalid_reading_and_the_arm_retreats() -> None:
+def test_nan_from_the_thermometer_is_an_invalid_reading_with_the_arm_left_to_the_host() -> None:
     point, normal = np.zeros(3), np.array([1.0, 0.0, 0.0])
     robot = FakeRobot(surface_point=point, surface_normal=normal,
                       sensors={"thermometer": [float("nan")]})
     with pytest.raises(InvalidReading):
         HoverAndMeasure().execute(robot, InteractionTarget(point, normal), IRThermometer())
-    assert len(robot.moves) == 2
+    assert len(robot.moves) == 1
 
 
 def test_sensor_refuses_values_at_the_end_of_its_range() -> None:

@@ -1,4 +1,4 @@
-"""Hover the thermometer over the surface, read a few times, retreat.
+"""Hover the thermometer over the surface and read a few times.
 
 Every reading goes into the trace; the converter averages them, so the spread survives
 into the run record and a trace can be re-labelled later.
@@ -29,15 +29,11 @@ class HoverAndMeasure:
 
     def execute(self, robot: RobotContext, target: InteractionTarget, sensor: Sensor) -> Trace:
         s = self.settings
-        look = -target.normal
         robot.move_to(self.approach_pose(target)[0], tool=TOOL)
-        readings: list[np.ndarray] = []
-        try:
-            for _ in range(s.readings):
-                readings.append(np.asarray(sensor.read(robot), dtype=float).reshape(-1))
-        finally:
-            away = target.point + (s.standoff_m + s.retreat_m) * target.normal
-            robot.move_to(Pose.approaching(away, look), tool=TOOL)
+        # no retreat: the host's next transfer leaves from the hover pose, checked against
+        # the mesh, and backs off along the tool axis when it is close to a surface
+        readings = [np.asarray(sensor.read(robot), dtype=float).reshape(-1)
+                    for _ in range(s.readings)]
         trace = Trace(mode=MODE_ID)
         trace.add("temperature", np.concatenate(readings), "degC")
         trace.meta.update(tool=TOOL, standoff_m=s.standoff_m, readings=len(readings))

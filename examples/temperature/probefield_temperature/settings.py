@@ -16,7 +16,6 @@ class TemperatureSettings(BaseModel):
         "behind its tip, so 5 cm keeps the tip 2 cm clear; with a 5 degree field of view the "
         "spot is about 4 mm across, well inside one object.",
     )
-    retreat_m: float = Field(default=0.05, gt=0.0, le=0.5, description="Back-off afterwards.")
     readings: int = Field(default=5, ge=1, le=100, description="Readings per interaction.")
     max_view_angle_deg: float = Field(
         default=60.0, gt=0.0, le=90.0,

@@ -1,4 +1,4 @@
-"""Hover the spectrometer window just off the surface, take readings, back away.
+"""Hover the spectrometer window just off the surface and take readings.
 
 The primitive records every reading; averaging happens in the converter, so a recorded
 trace keeps its spread and can be re-labelled with another model later.
@@ -23,7 +23,7 @@ TOOL = "spectrometer"
 
 
 class HoverAndRead:
-    """Move to `standoff` along the normal facing the surface, read N times, retreat."""
+    """Move to `standoff` along the normal facing the surface, read N times."""
 
     def __init__(self, settings: SpectroSettings | None = None) -> None:
         self.settings = settings or SpectroSettings()
@@ -35,19 +35,14 @@ class HoverAndRead:
 
     def execute(self, robot: RobotContext, target: InteractionTarget, sensor: Sensor) -> Trace:
         s = self.settings
-        facing = -target.normal
         reading_pose, _ = self.approach_pose(target)
-        retreat_pose = Pose.approaching(
-            target.point + (s.standoff_m + s.retreat_m) * target.normal, facing
-        )
         robot.move_to(reading_pose, tool=TOOL)
+        # No retreat of our own: the arm stays at the reading pose and the host's next
+        # transfer leaves from there, checked against the mesh (along the tool axis when
+        # close). A retreat pose is one more pose to reach, and one that can fail after the
+        # readings were taken: 8 good readings in 9 material runs were lost that way.
         started = time.perf_counter()
-        readings: list[np.ndarray] = []
-        try:
-            for _ in range(s.readings):
-                readings.append(np.asarray(sensor.read(robot), dtype=float))
-        finally:
-            robot.move_to(retreat_pose, tool=TOOL)
+        readings = [np.asarray(sensor.read(robot), dtype=float) for _ in range(s.readings)]
         elapsed = time.perf_counter() - started
         trace = Trace(mode=MODE_ID)
         trace.add("counts", np.stack(readings), "counts")

@@ -17,10 +17,6 @@ class SpectroSettings(BaseModel):
         "clear of the surface, more than the planner's clearance over the field's mesh; "
         "the shipped calibration was recorded at this standoff.",
     )
-    retreat_m: float = Field(
-        default=0.05, gt=0.0, le=0.5,
-        description="How far to back off along the normal after reading.",
-    )
     readings: int = Field(
         default=5, ge=1, le=100, description="Readings averaged per interaction."
     )
