@@ -10,7 +10,9 @@ writes them as JSON.
     python benchmarks/transfer_safety.py --scenes rigidity-mix,material-objects,laundry-pile \
         --seeds 3 --interactions 30 --out bench/safety --json docs/results/transfer_safety.json
 
-An existing --out is continued (finished cells are read back, as the bench does).
+An existing --out is continued (finished cells are read back, as the bench does). `--also
+DIR` adds the runs of other bench folders to the figures (a grid run in parts, on the same
+code).
 """
 
 from __future__ import annotations
@@ -34,6 +36,16 @@ def run_bench(args: argparse.Namespace) -> None:
     subprocess.run(command, check=False)
 
 
+def _commit(record: Path) -> str | None:
+    """The commit the bench keyed the run's code with (its folder's `keys/`), short."""
+    key = record.parent.parent / "keys" / f"{record.name}.json"
+    if not key.exists():
+        return None
+    code = json.loads(key.read_text())["inputs"].get("code", {}).get("probefield", {})
+    commit = code.get("commit")
+    return commit[:7] if commit else None
+
+
 def run_row(record: Path) -> dict[str, Any]:
     metrics = json.loads((record / "metrics.json").read_text())
     lines = (record / "interactions.jsonl").read_text().splitlines()
@@ -43,7 +55,7 @@ def run_row(record: Path) -> dict[str, Any]:
     knocks = [e for e in events if e["peak_n"] >= KNOCK_N]
     motions = metrics.get("motions") or {}
     return {
-        "run": record.name, "status": metrics.get("status"),
+        "run": record.name, "commit": _commit(record), "status": metrics.get("status"),
         "interactions": len(entries),
         "contacts": len(events), "knocks": len(knocks),
         "peak_n": max((e["peak_n"] for e in events), default=0.0),
@@ -67,19 +79,24 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None, help="write the figures here")
     parser.add_argument("--read-only", action="store_true",
                         help="summarise an existing --out without running anything")
+    parser.add_argument("--also", type=Path, action="append", default=[],
+                        help="another bench folder whose runs count too (repeatable)")
     args = parser.parse_args()
     if not args.read_only:
         run_bench(args)
-    records = sorted(p.parent for p in (args.out / "runs").glob("*/metrics.json"))
+    records = sorted(p.parent for out in (args.out, *args.also)
+                     for p in (out / "runs").glob("*/metrics.json"))
     if not records:
         print(f"no run records under {args.out / 'runs'}", file=sys.stderr)
         return 1
     rows = [run_row(r) for r in records]
-    print(f"{'run':42} {'status':10} {'n':>3} {'contacts':>8} {'knocks':>6} {'peak N':>7} "
+    print(f"{'run':34} {'commit':8} {'status':10} {'n':>3} {'contacts':>8} {'knocks':>6} "
+          f"{'peak N':>7} "
           f"{'unplanned':>9} {'collision':>9} {'stuck':>5} {'mIoU':>6}")
     for r in rows:
         miou = f"{r['miou']:.3f}" if r["miou"] is not None else "-"
-        print(f"{r['run']:42} {r['status']:10} {r['interactions']:3d} {r['contacts']:8d} "
+        print(f"{r['run']:34} {r['commit'] or '-':8} {r['status']:10} {r['interactions']:3d} "
+              f"{r['contacts']:8d} "
               f"{r['knocks']:6d} {r['peak_n']:7.1f} {r['unplanned']!s:>9} "
               f"{r['collision_failures']:9d} {r['no_clear_path']:5d} {miou:>6}")
         for detail in r["knock_detail"]:
