@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import json
+import select
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -10,15 +15,59 @@ from probefield.bench.grid import Cell
 from probefield.bench.summary import at, table_rows, targets
 
 
+def _runs_writing_to(out: Path) -> list[int]:
+    """Pids of live processes whose command line names `out` (Linux /proc)."""
+    pids = []
+    for proc in Path("/proc").iterdir():
+        try:
+            if proc.name.isdigit() and str(out) in (proc / "cmdline").read_text():
+                pids.append(int(proc.name))
+        except OSError:
+            continue
+    return pids
+
+
+def _kill_after_first_cell(command: list[str]) -> str:
+    """Start the bench, SIGKILL its driver once its first cell is done: what it printed."""
+    driver = subprocess.Popen([sys.executable, "-m", "probefield", *command],
+                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    printed, deadline = [], time.monotonic() + 600
+    assert driver.stdout is not None
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([driver.stdout], [], [], 5.0)
+        line = driver.stdout.readline() if ready else ""
+        printed.append(line)
+        if "[1/2 done" in line or driver.poll() is not None:
+            break
+    driver.kill()
+    driver.wait()
+    return "".join(printed)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="dying with the driver is "
+                    "done on Linux (PR_SET_PDEATHSIG)")
 def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
+    """Killed after its first cell, the bench's rerun reads that cell back, finishes the
+    other (its run died with the driver), and writes the table, results and plots."""
     out = tmp_path / "bench"
-    result = run_cli("bench", "--scenes", "tiny-test", "--strategies", "entropy,random",
-                     "--seeds", "1", "--interactions", "2", "--geometry-s", "6",
-                     "--train-s", "0.5", "--no-force", "--baseline-on", "", "--out", str(out),
-                     timeout=600)
+    command = ["bench", "--scenes", "tiny-test", "--strategies", "entropy,random", "--seeds",
+               "1", "--interactions", "2", "--geometry-s", "6", "--train-s", "0.5",
+               "--no-force", "--baseline-on", "", "--out", str(out)]
+    first = _kill_after_first_cell(command)
+    assert "[1/2 done, " in first, first  # progress per finished cell
+    done = next(p for p in (out / "runs").glob("*/metrics.json")
+                if json.loads(p.read_text())["status"] == "finished")
+    stamp = done.stat().st_mtime_ns
+    for _ in range(50):  # the second cell's run goes with the driver, not on as an orphan
+        if not _runs_writing_to(out):
+            break
+        time.sleep(0.2)
+    assert not _runs_writing_to(out)
+    result = run_cli(*command, timeout=600)
     assert result.code == 0, result.stderr
+    assert "1 of 2 cells reused" in result.stdout
+    assert done.stat().st_mtime_ns == stamp  # the finished cell is read back, not rerun
     assert "| tiny-test | poke | entropy |" in result.stdout
-    assert "[2/2 done, 0 running, 0 failed]" in result.stdout  # progress per finished cell
     assert "entropy above random at" not in result.stdout  # only 2 interactions were run
     for cell in ("tiny-test-entropy-s0", "tiny-test-random-s0"):
         metrics = json.loads((out / "runs" / cell / "metrics.json").read_text())
@@ -36,12 +85,9 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
     assert saved["environment"]["code"]["probefield"]["version"]
     assert len(saved["runs"]["tiny-test-entropy-s0"]["metrics"]["curve"]) == 3
 
-    finished = out / "runs" / "tiny-test-entropy-s0" / "metrics.json"
+    finished = out / "runs" / "tiny-test-random-s0" / "metrics.json"
     stamp = finished.stat().st_mtime_ns
-    same = ["bench", "--scenes", "tiny-test", "--strategies", "entropy,random", "--seeds",
-            "1", "--interactions", "2", "--geometry-s", "6", "--train-s", "0.5", "--no-force",
-            "--baseline-on", "", "--out", str(out)]
-    again = run_cli(*same)
+    again = run_cli(*command)
     assert again.code == 0
     assert finished.stat().st_mtime_ns == stamp  # finished cells are read back, not rerun
     assert "2 of 2 cells reused" in again.stdout

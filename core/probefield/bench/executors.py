@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
+from probefield.bench.cell_lifetime import cell_environment
+
 log = logging.getLogger(__name__)
 
 #: Stands for the record folder in a cell's command.
@@ -54,7 +56,8 @@ class Executor(Protocol):
 
 
 def _environment() -> dict[str, str]:
-    return {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    return {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+            **cell_environment()}
 
 
 def _run_here(command: list[str], record: Path) -> tuple[int, str]:

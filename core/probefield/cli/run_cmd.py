@@ -88,6 +88,9 @@ def _options(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from probefield.bench.cell_lifetime import die_with_parent
+
+    die_with_parent()  # a bench cell's run: not an orphan once the bench is killed
     from probefield.experiment.session import (
         RunDeclined,
         RunSession,
