@@ -43,7 +43,9 @@ def _commit(record: Path) -> str | None:
         return None
     code = json.loads(key.read_text())["inputs"].get("code", {}).get("probefield", {})
     commit = code.get("commit")
-    return commit[:7] if commit else None
+    if not commit:
+        return None
+    return commit[:7] + ("+changes" if code.get("uncommitted") else "")
 
 
 def run_row(record: Path) -> dict[str, Any]:

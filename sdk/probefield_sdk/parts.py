@@ -137,7 +137,8 @@ class Sensor(Protocol):
 
 @runtime_checkable
 class Primitive(Protocol):
-    """Approach, act, retreat at a target; returns everything it recorded."""
+    """Approach and act at a target (and back off, for a primitive that touches); returns
+    everything it recorded. The host's next transfer leaves from where it left the arm."""
 
     def execute(self, robot: RobotContext, target: InteractionTarget, sensor: Sensor) -> Trace:
         ...

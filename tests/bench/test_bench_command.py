@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-import select
+import os
 import subprocess
 import sys
 import time
@@ -15,33 +15,35 @@ from probefield.bench.grid import Cell
 from probefield.bench.summary import at, table_rows, targets
 
 
-def _runs_writing_to(out: Path) -> list[int]:
-    """Pids of live processes whose command line names `out` (Linux /proc)."""
+def _runs_writing_to(folder: Path) -> list[int]:
+    """Pids of live processes whose command line names `folder` (Linux /proc)."""
     pids = []
     for proc in Path("/proc").iterdir():
         try:
-            if proc.name.isdigit() and str(out) in (proc / "cmdline").read_text():
+            if proc.name.isdigit() and os.fsencode(folder) in (proc / "cmdline").read_bytes():
                 pids.append(int(proc.name))
         except OSError:
             continue
     return pids
 
 
-def _kill_after_first_cell(command: list[str]) -> str:
-    """Start the bench, SIGKILL its driver once its first cell is done: what it printed."""
-    driver = subprocess.Popen([sys.executable, "-m", "probefield", *command],
-                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    printed, deadline = [], time.monotonic() + 600
-    assert driver.stdout is not None
-    while time.monotonic() < deadline:
-        ready, _, _ = select.select([driver.stdout], [], [], 5.0)
-        line = driver.stdout.readline() if ready else ""
-        printed.append(line)
-        if "[1/2 done" in line or driver.poll() is not None:
+def _kill_while_second_cell_runs(command: list[str], out: Path, log: Path) -> None:
+    """Start the bench (one cell at a time), SIGKILL its driver once its first cell has
+    finished and the second cell's run is going."""
+    first = out / "runs" / "tiny-test-entropy-s0" / "metrics.json"
+    second = out / "runs" / "tiny-test-random-s0"
+    with log.open("w") as printed:
+        driver = subprocess.Popen([sys.executable, "-m", "probefield", *command],
+                                  stdout=printed, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline and driver.poll() is None:
+        if first.exists() and _runs_writing_to(second):
             break
+        time.sleep(0.2)
+    assert driver.poll() is None, "the bench ended before it could be killed"
+    assert _runs_writing_to(second), "the second cell's run never started"
     driver.kill()
     driver.wait()
-    return "".join(printed)
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="dying with the driver is "
@@ -53,10 +55,11 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
     command = ["bench", "--scenes", "tiny-test", "--strategies", "entropy,random", "--seeds",
                "1", "--interactions", "2", "--geometry-s", "6", "--train-s", "0.5",
                "--no-force", "--baseline-on", "", "--out", str(out)]
-    first = _kill_after_first_cell(command)
-    assert "[1/2 done, " in first, first  # progress per finished cell
-    done = next(p for p in (out / "runs").glob("*/metrics.json")
-                if json.loads(p.read_text())["status"] == "finished")
+    _kill_while_second_cell_runs(command, out, tmp_path / "driver.out")
+    printed = (tmp_path / "driver.out").read_text()
+    assert "[1/2 done, " in printed, printed  # progress per finished cell
+    done = out / "runs" / "tiny-test-entropy-s0" / "metrics.json"
+    assert json.loads(done.read_text())["status"] == "finished"
     stamp = done.stat().st_mtime_ns
     for _ in range(50):  # the second cell's run goes with the driver, not on as an orphan
         if not _runs_writing_to(out):
@@ -65,7 +68,7 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
     assert not _runs_writing_to(out)
     result = run_cli(*command, timeout=600)
     assert result.code == 0, result.stderr
-    assert "1 of 2 cells reused" in result.stdout
+    assert "1 of 2 cells reused" in result.stdout and "1 continued" in result.stdout
     assert done.stat().st_mtime_ns == stamp  # the finished cell is read back, not rerun
     assert "| tiny-test | poke | entropy |" in result.stdout
     assert "entropy above random at" not in result.stdout  # only 2 interactions were run

@@ -32,8 +32,13 @@ def cell_environment() -> dict[str, str]:
 def die_with_parent() -> None:
     """Be killed when the process named in `CELL_PARENT_ENV` dies (Linux; elsewhere a
     debug line says it is not done). Exits at once if that parent is already gone."""
-    parent = os.environ.get(CELL_PARENT_ENV)
+    parent = os.environ.pop(CELL_PARENT_ENV, None)  # not for the processes this one starts
     if not parent:
+        return
+    try:
+        parent_pid = int(parent)
+    except ValueError:
+        log.warning("%s=%r is not a process id: not tied to a parent", CELL_PARENT_ENV, parent)
         return
     if not sys.platform.startswith("linux"):
         log.debug("%s is set, but dying with the parent is done on Linux only", CELL_PARENT_ENV)
@@ -42,5 +47,6 @@ def die_with_parent() -> None:
     if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
         log.warning("could not ask to die with the bench (errno %d)", ctypes.get_errno())
         return
-    if os.getppid() != int(parent):  # it died before the request was in place
+    if os.getppid() != parent_pid:  # it died before the request was in place
+        log.error("the bench that started this run (pid %d) is gone: stopping", parent_pid)
         os._exit(1)

@@ -185,8 +185,8 @@ class CollisionWorld:
         """Names of the obstacles in the world."""
         return tuple(self._obstacles)
 
-    def _margins(self, margin: float, tool_margin: float | None = None,
-                 measuring: str | None = None) -> NDArray[np.float64]:
+    def margins(self, margin: float, tool_margin: float | None = None,
+                measuring: str | None = None) -> NDArray[np.float64]:
         """Per capsule clearance: `margin`, but at most `tool_margin` (default: the world's
         cap) for the tool links; with `measuring`, a tool frame, only for the probe when it
         is that tool's (`CONTACT_LINKS`)."""
@@ -307,7 +307,7 @@ class CollisionWorld:
         hit = (self._pair_gaps(p0, p1, self.self_pairs) < 0.0).any(axis=1)
         if not self._obstacles:
             return hit
-        margins = self._margins(margin, tool_margin, measuring)
+        margins = self.margins(margin, tool_margin, measuring)
         radius = self.radii + margins
         lo = np.minimum(p0, p1) - radius[:, None]  # (N, C, 3)
         hi = np.maximum(p0, p1) + radius[:, None]
@@ -342,7 +342,7 @@ class CollisionWorld:
         allowed = frozenset(allowed)
         frames, p0, p1 = self._placed(np.asarray(q)[None] if np.ndim(q) == 1 else q)
         best = float(self._pair_gaps(p0, p1, self.self_pairs).min(initial=math.inf))
-        objects = self._fcl_capsules(self._margins(0.0))
+        objects = self._fcl_capsules(self.margins(0.0))
         for obstacle in self._obstacles.values():
             for c in np.nonzero(self._env_checked(obstacle.name, allowed))[0]:
                 obj = objects[c]
@@ -376,7 +376,7 @@ class CollisionWorld:
         _, p0, p1 = self._placed(coarse)
         moved = np.maximum(np.linalg.norm(np.diff(p0, axis=0), axis=-1),
                            np.linalg.norm(np.diff(p1, axis=0), axis=-1))  # (N-1, C)
-        reach = self.radii + self._margins(margin, tool_margin, measuring)
+        reach = self.radii + self.margins(margin, tool_margin, measuring)
         splits = np.maximum(1, np.ceil((moved / reach).max(axis=1))).astype(int)
         parts = [coarse[:1]]
         for k, a, b in zip(splits, coarse[:-1], coarse[1:], strict=True):

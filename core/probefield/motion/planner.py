@@ -169,7 +169,8 @@ def plan_joint_path(
     `plan_transfer`, every returned segment passed the path check. `measuring`: the tool
     that measures at `goal` (the selection's check of a target's joint solution): the
     capped clearance is then the probe's alone, for a press or a push (`CONTACT_LINKS`);
-    None caps every tool link.
+    None caps every tool link (the way back to a view: its fallback, when no transfer keeps
+    the full margin, caps the sensors too).
     """
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
@@ -216,7 +217,10 @@ def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
     when it is the measuring tool.
     """
     approach = _final_approach(kinematics, world, goal, s, measuring)
-    tries = [(approach, s.margin_m), (approach, None)]
+    tries = [(approach, s.margin_m)]
+    if not np.array_equal(world.margins(s.margin_m, s.margin_m, measuring),
+                          world.margins(s.margin_m, None, measuring)):
+        tries.append((approach, None))  # a cap that differs from the full margin
     if len(approach) > 1:
         tries.append(([goal], None))
     refused: PlanningFailed | None = None

@@ -21,7 +21,7 @@ MANIFEST = ModeManifest(
     id="spectro",
     title="Spectrometer (material)",
     description=(
-        "Holds an AS7265x 18-band spectrometer 1 cm off a flat, camera-facing surface, "
+        "Holds an AS7265x 18-band spectrometer 5.5 cm off a flat, camera-facing surface, "
         "averages a few readings and classifies the material from its 410-940 nm "
         "reflectance shape with an RBF SVM (dark/white corrected, L2-normalised)."
     ),
