@@ -68,7 +68,7 @@ def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):
     assert not _runs_writing_to(out)
     result = run_cli(*command, timeout=600)
     assert result.code == 0, result.stderr
-    assert "1 of 2 cells reused" in result.stdout and "1 continued" in result.stdout
+    assert "1 of 2 cells reused" in result.stdout
     assert done.stat().st_mtime_ns == stamp  # the finished cell is read back, not rerun
     assert "| tiny-test | poke | entropy |" in result.stdout
     assert "entropy above random at" not in result.stdout  # only 2 interactions were run

@@ -60,3 +60,25 @@ def test_no_checked_way_back_stops_the_run_as_stuck_and_resume_goes_on(tmp_path,
     assert [e.index for e in after] == [1, 2]
     assert resumed["motions"]["unplanned"] == 0
     assert resumed["motions"]["executed"] > metrics["motions"]["executed"]
+
+
+def test_the_planner_keeps_clear_of_what_the_view_last_saw(tmp_path, monkeypatch):
+    """Beside the field's mesh, a cell coarser than the planner's margin, the planner
+    avoids the interaction view's latest capture: from the scan on, and renewed by each
+    look after an interaction (not only after a push)."""
+    from probefield.motion.collision_world import CollisionWorld
+
+    events: list[tuple[str, int]] = []
+    add = CollisionWorld.add_mesh
+
+    def spy(self, name, mesh):
+        events.append((name, len(mesh.faces)))
+        return add(self, name, mesh)
+
+    monkeypatch.setattr(CollisionWorld, "add_mesh", spy)
+    metrics, _ = small_run(tmp_path / "run", interactions=2)
+    assert metrics["status"] == "finished"
+    names = [name for name, _ in events]
+    assert names[:2] == ["scene", "capture"]  # the scan's mesh, then the view's capture
+    assert names.count("capture") >= 3  # and a fresh one after each interaction
+    assert all(faces > 100 for name, faces in events if name == "capture")

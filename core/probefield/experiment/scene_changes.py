@@ -91,6 +91,7 @@ class SceneUpdate:
         if not self.config.disturbance.enabled:
             return False
         frame = self_filtered(self.robot, self.robot.backend.capture())
+        self.survey.keep_clear_of(state, frame)  # the scene as the view sees it now
         if not self.disturbance.check(self.survey.disagreement(state, frame)):
             return False
         if state.rescans >= self.config.disturbance.max_rescans:

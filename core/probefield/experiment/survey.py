@@ -79,8 +79,10 @@ class Survey:
                       else f"fitting geometry ({round(seconds * rate)} steps)")
         self.budget.train(seconds)
         with state.timed("mesh"):
-            self.world.remove(CAPTURE)  # the field is fitted to this very scan
             self.update_mesh(state)
+            # and what the interaction view's capture shows: sharper than the field's mesh
+            # at edges, where marching cubes on a young field round a box's top by a cell
+            self.keep_clear_of(state, state.views[0].frame)
         self.disturbance.calibrate(self.disagreement(state, state.views[0].frame))
 
     def new_query(self, state: RunState, view: ScanView) -> QueryMask:
@@ -105,9 +107,12 @@ class Survey:
         log.info("collision mesh: %d faces", len(mesh.faces))
 
     def keep_clear_of(self, state: RunState, frame: RGBDFrame) -> None:
-        """The planner also avoids what `frame`, a capture just taken, shows above the
-        table, until the next one replaces it: the field's mesh lags a scene the robot
-        itself changed (a pushed object), the capture does not."""
+        """The planner also avoids what `frame`, a capture of the interaction view just
+        taken, shows above the table, until the next one replaces it. The field's mesh is
+        a cell coarse (about 1.5 cm at the default resolution): it rounds the edge of a
+        box by more than the planner's 1 cm margin (a spectrometer reading a mug's side
+        met the box beside it at 7.9 N), and lags a scene the robot itself changed (a
+        pushed object). The capture is sharp to its 5 mm cells and current."""
         low, high = mesh_box(self.scene, state.views, self.trainer.config.sampling.near, True)
         mesh = capture_obstacle(frame, low, high)
         if mesh is None:
