@@ -66,8 +66,24 @@ def run_row(record: Path) -> dict[str, Any]:
         "unplanned": motions.get("unplanned"), "executed": motions.get("executed"),
         "collision_failures": sum(e.get("reason") == "collision" for e in entries),
         "no_clear_path": sum(e.get("reason") == "no_clear_path" for e in entries),
-        "miou": metrics.get("miou"),
+        "miou": metrics.get("miou"), "l1": metrics.get("l1"),
     }
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """The runs as docs/reliability.md shows them."""
+    lines = ["| run | commit | status | interactions | transfer contacts (peak) | of them >= 5 N "
+             "| unplanned / executed motions | `collision` failures | mIoU (L1 N) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        knocks = str(r["knocks"]) + (f" ({'; '.join(r['knock_detail'])})" if r["knocks"] else "")
+        contacts = f"{r['contacts']} ({r['peak_n']:.1f} N)" if r["contacts"] else "0"
+        miou = (f"{r['miou']:.3f}" if r["miou"] is not None
+                else f"({r['l1']:.2f})" if r.get("l1") is not None else "-")
+        lines.append(f"| {r['run']} | {r['commit'] or '-'} | {r['status']} | "
+                     f"{r['interactions']} | {contacts} | {knocks} | {r['unplanned']} / "
+                     f"{r['executed']} | {r['collision_failures']} | {miou} |")
+    return "\n".join(lines)
 
 
 def main() -> int:
@@ -83,6 +99,8 @@ def main() -> int:
                         help="summarise an existing --out without running anything")
     parser.add_argument("--also", type=Path, action="append", default=[],
                         help="another bench folder whose runs count too (repeatable)")
+    parser.add_argument("--markdown", action="store_true",
+                        help="also print the rows as the Markdown table of docs/reliability.md")
     args = parser.parse_args()
     if not args.read_only:
         run_bench(args)
@@ -103,6 +121,9 @@ def main() -> int:
               f"{r['collision_failures']:9d} {r['no_clear_path']:5d} {miou:>6}")
         for detail in r["knock_detail"]:
             print(f"    knock: {detail}")
+    if args.markdown:
+        print()
+        print(markdown(rows))
     interactions = sum(r["interactions"] for r in rows)
     totals = {
         "runs": len(rows), "interactions": interactions,
