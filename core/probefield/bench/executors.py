@@ -140,9 +140,16 @@ class RayExecutor:
         self._ray = ray
         env = {k: os.environ[k] for k in CELL_ENVIRONMENT if k in os.environ}
         env.setdefault("MUJOCO_GL", "egl")
+        # Ray runs its workers at nice 15, and a cell's run inherits it: on a machine with
+        # anything else busy the cells then crawl (a bench under a loaded test suite
+        # looked hung). A local Ray started here runs them at the driver's priority, as
+        # the local executor does; a cluster's own setting stands (`ray start
+        # --system-config='{"worker_niceness": 0}'`).
+        local = {"_system_config": {"worker_niceness": 0}} if self.address is None else {}
         try:
             ray.init(address=self.address, runtime_env={"env_vars": env},
-                     include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+                     include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING,
+                     **local)
         except (ConnectionError, RuntimeError, ValueError) as exc:
             raise ExecutorError(f"--executor ray: cannot reach a Ray cluster at "
                                 f"{self.address or 'a new local instance'}: {exc}") from None
