@@ -16,12 +16,18 @@ TINY = ["bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds", 
 
 
 def _cells(out) -> dict[str, dict]:
+    """Each cell's scores, the curve's included, without its clock (`wall_s`)."""
     keep = ("status", "interactions", "miou", "curve", "false_confidence", "heldout")
-    return {p.parent.name: {k: v for k, v in json.loads(p.read_text()).items() if k in keep}
-            for p in sorted((out / "runs").glob("*/metrics.json"))}
+    cells = {}
+    for path in sorted((out / "runs").glob("*/metrics.json")):
+        metrics = {k: v for k, v in json.loads(path.read_text()).items() if k in keep}
+        metrics["curve"] = [{k: v for k, v in point.items() if k != "wall_s"}
+                            for point in metrics.get("curve", [])]
+        cells[path.parent.name] = metrics
+    return cells
 
 
-@pytest.mark.slow  # under pytest's pipes the Ray cell's run has hung (issue 22, open)
+@pytest.mark.slow  # CI does not install Ray yet (issue 22): about 4 minutes with it
 def test_a_bench_on_a_local_ray_gives_the_local_executors_records(run_cli, tmp_path):
     pytest.importorskip("ray")
     local = run_cli(*TINY, "--out", str(tmp_path / "local"), timeout=1500)
