@@ -110,12 +110,15 @@ def cell_task(command: list[str], record: str, marker: str, shipped: bytes | Non
 
 
 def _node_id() -> str:
+    """The Ray node running this task; "local" outside a Ray worker (a test calling the
+    task directly). Asking Ray's runtime context outside one would start a Ray here."""
     try:
         import ray
-
-        return str(ray.get_runtime_context().get_node_id())
-    except Exception:  # outside a Ray worker (a test calling the task directly)
+    except ImportError:
         return "local"
+    if not ray.is_initialized():
+        return "local"
+    return str(ray.get_runtime_context().get_node_id())
 
 
 @dataclass
