@@ -27,7 +27,7 @@ def _cells(out) -> dict[str, dict]:
     return cells
 
 
-@pytest.mark.slow  # CI does not install Ray yet (issue 22): about 4 minutes with it
+@pytest.mark.slow  # about 4 minutes: .ci/run runs it on its own, with the ray extra
 def test_a_bench_on_a_local_ray_gives_the_local_executors_records(run_cli, tmp_path):
     pytest.importorskip("ray")
     local = run_cli(*TINY, "--out", str(tmp_path / "local"), timeout=1500)

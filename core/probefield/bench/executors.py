@@ -132,6 +132,8 @@ class RayExecutor:
     name: str = "ray"
     #: Which node ran each cell (by record folder name), for the bench's report.
     placement: dict[str, str] = field(default_factory=dict)
+    #: The cluster's nodes when the bench began: id -> its role ('head' or 'worker') and CPUs.
+    nodes: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         try:
@@ -161,6 +163,12 @@ class RayExecutor:
         self._marker.write_text("the bench driver's --out; Ray tasks that see it write here\n")
         self._task = ray.remote(cell_task).options(num_cpus=self.cpus,
                                                    memory=CELL_MEMORY_BYTES)
+        for node in ray.nodes():
+            if node.get("Alive"):
+                resources = node.get("Resources", {})
+                self.nodes[str(node["NodeID"])] = {
+                    "role": "head" if "node:__internal_head__" in resources else "worker",
+                    "cpus": resources.get("CPU", 0.0)}
         log.info("ray: %s CPUs in the cluster, %d per cell",
                  ray.cluster_resources().get("CPU"), self.cpus)
 

@@ -113,7 +113,7 @@ def heavy_box(out: Path, seed: int = 0, pushes: int = 3, threads: int = 2, **ove
                          "model_n": _model_at(obj, float(local[1]))})
     return {"bins": bins, "mean_relative_error": float(np.mean(errors)) if errors else None,
             "bins_scored": len(errors), "pushes": measured, "status": metrics["status"],
-            "wall_s": time.perf_counter() - started, "record": str(out)}
+            "threads": threads, "wall_s": time.perf_counter() - started, "record": str(out)}
 
 
 def _supports(obj: Any):

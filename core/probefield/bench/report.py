@@ -25,7 +25,7 @@ LEFT_OUT = ("events",)
 
 def bench_data(results: Mapping[Cell, Mapping[str, Any]], *, force: Any, demo_wall_s: Any,
                command: str, wall_s: float, cells: Mapping[str, list[str]],
-               executor: str = "local") -> dict[str, Any]:
+               executor: str = "local", threads: int | None = None) -> dict[str, Any]:
     """Everything the bench's tables, targets and plots are made of, and where it ran."""
     rows = summary.table_rows(results)
     checks = summary.targets(rows, force, demo_wall_s)
@@ -33,7 +33,7 @@ def bench_data(results: Mapping[Cell, Mapping[str, Any]], *, force: Any, demo_wa
         "command": command, "wall_s": round(wall_s, 1),
         "environment": {"code": code_identity(), "python": platform.python_version(),
                         "machine": platform.platform(), "cpus": os.cpu_count(),
-                        "executor": executor},
+                        "executor": executor, "threads_per_cell": threads},
         "cells": dict(cells),
         "rows": rows, "force": force, "demo_wall_s": demo_wall_s,
         "targets": [{"target": n, "passed": p, "figure": f} for n, p, f in checks],
@@ -87,22 +87,48 @@ def cells_line(data: Mapping[str, Any]) -> str:
     return text
 
 
-def report_markdown(data: Mapping[str, Any], images: list[str] | None = None) -> str:
-    """The bench's report: command, environment, table, force checks, targets, plots."""
+def placement_line(data: Mapping[str, Any]) -> str | None:
+    """Which Ray node ran how many cells (None for a bench that ran here)."""
+    cells = data.get("cells") or {}
+    placement, nodes = cells.get("placement") or {}, cells.get("nodes") or {}
+    if not placement:
+        return None
+    counts: dict[str, int] = {}
+    for node in placement.values():
+        counts[node] = counts.get(node, 0) + 1
+
+    def named(node: str) -> str:
+        info = nodes.get(node)
+        what = f" ({info['role']}, {info['cpus']:g} CPU)" if info else ""
+        return f"node {node[:12]}{what}"
+
+    return "placement: " + "; ".join(f"{named(node)} ran {n} cell{'s' * (n != 1)}"
+                                     for node, n in sorted(counts.items()))
+
+
+def command_line(data: Mapping[str, Any]) -> str:
+    """The bench's command, and how long it took where (commit, CPUs, executor, threads)."""
     env = data.get("environment") or {}
     code = env.get("code") or {}
     commit = next((c.get("commit") for c in code.values() if c.get("commit")), None)
     where = ", ".join(x for x in (
         f"commit {commit[:7]}" if commit else None,
         f"{env['cpus']} CPUs" if env.get("cpus") else None,
-        f"executor {env['executor']}" if env.get("executor") else None) if x)
+        f"executor {env['executor']}" if env.get("executor") else None,
+        f"{env['threads_per_cell']} torch thread(s) a cell"
+        if env.get("threads_per_cell") else None) if x)
     wall = data.get("wall_s")
     took = [f"{wall / 60:.0f} min"] if wall is not None else []
     took += [where] if where else []
-    lines = ["# Bench results", "",
-             f"Command: `{data.get('command', 'probefield bench')}`"
-             + (f" ({'; '.join(took)})" if took else "") + ".", "",
-             cells_line(data) + ".", "", summary.markdown_table(data["rows"]), ""]
+    return (f"Command: `{data.get('command', 'probefield bench')}`"
+            + (f" ({'; '.join(took)})" if took else "") + ".")
+
+
+def report_markdown(data: Mapping[str, Any], images: list[str] | None = None) -> str:
+    """The bench's report: command, environment, table, force checks, targets, plots."""
+    lines = ["# Bench results", "", command_line(data), "", cells_line(data) + ".", "",
+             *([placement + ".", ""] if (placement := placement_line(data)) else []),
+             summary.markdown_table(data["rows"]), ""]
     if data.get("force"):
         lines += ["## Force validation", "", summary.force_markdown(data["force"]), ""]
     lines += ["## Targets", "", targets_markdown(data), ""]

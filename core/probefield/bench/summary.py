@@ -169,18 +169,38 @@ def _grid_targets(rows: list[dict[str, Any]]) -> list[tuple[str, bool | None, st
     return out
 
 
+def heavy_boxes(force: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The heavy-box checks of a bench, one per seed (a bench from before seeds: its one)."""
+    box = force.get("heavy_box")
+    if not box:
+        return []
+    return list(box) if isinstance(box, list) else [{"seed": 0, **box}]
+
+
 def _other_targets(force: Mapping[str, Any] | None, demo_wall_s: float | None
                    ) -> list[tuple[str, bool | None, str]]:
     out: list[tuple[str, bool | None, str]] = []
     if force:
-        worst = max((c["relative_error"] for c in force.get("cylinders", [])), default=None)
+        cylinders = force.get("cylinders", [])
+        worst = max((c["relative_error"] for c in cylinders), default=None)
         if worst is not None:
+            seeds = len({c.get("seed", 0) for c in cylinders})
+            over = f" over {seeds} seeds" if seeds > 1 else ""
             out.append((f"cylinders within {CYLINDER_TOLERANCE:.0%} of mu m g",
-                        worst <= CYLINDER_TOLERANCE, f"worst {worst:.1%}"))
-        box = (force.get("heavy_box") or {}).get("mean_relative_error")
-        if box is not None:
-            out.append((f"heavy-box profile within {BOX_TOLERANCE:.0%} of the model",
-                        box <= BOX_TOLERANCE, f"mean {box:.1%}"))
+                        worst <= CYLINDER_TOLERANCE, f"worst {worst:.1%}{over}"))
+        boxes = heavy_boxes(force)
+        errors = [b.get("mean_relative_error") for b in boxes]
+        if boxes:
+            # every seed, not their mean: a mean hides the seed whose pushes landed badly
+            scored = [e for e in errors if e is not None]
+            figure = "mean error " + " / ".join(
+                "-" if e is None else f"{e:.1%}" for e in errors)
+            figure += f" (seed{'s' if len(boxes) > 1 else ''} " + ", ".join(
+                str(b.get("seed", 0)) for b in boxes) + ")"
+            out.append((f"heavy-box profile within {BOX_TOLERANCE:.0%} of the model on "
+                        "every seed", None if not scored else (
+                            len(scored) == len(errors) and max(scored) <= BOX_TOLERANCE),
+                        figure))
     if demo_wall_s is not None:
         out.append(("default demo under 5 minutes", demo_wall_s <= DEMO_LIMIT_S,
                     f"{demo_wall_s:.0f} s"))
@@ -189,24 +209,36 @@ def _other_targets(force: Mapping[str, Any] | None, demo_wall_s: float | None
 
 def force_markdown(force: Mapping[str, Any]) -> str:
     lines = []
-    if force.get("cylinders"):
-        lines += ["| cylinder | mass kg | measured N | mu m g N | error |",
-                  "| --- | --- | --- | --- | --- |"]
-        lines += [f"| {c['object']} | {c['mass_kg']} | {c['measured_n']:.3f} | "
-                  f"{c['expected_n']:.3f} | {c['relative_error']:.1%} |"
-                  for c in force["cylinders"]]
-    box = force.get("heavy_box")
-    if box:
-        lines += ["", "Heavy box, stiction along the pushed face after "
-                  f"{len(box['pushes'])} pushes (box frame y, m; the 5 kg mass at +0.12):", "",
-                  "| y m | rendered N | model N | error |", "| --- | --- | --- | --- |"]
-        lines += [f"| {b['y_m']:+.2f} | {_fmt(b['rendered_n'], digits=2)} | "
-                  f"{b['model_n']:.2f} | "
-                  f"{'-' if b['relative_error'] is None else format(b['relative_error'], '.1%')} |"
-                  for b in box["bins"]]
-        lines += ["", "| push at y m | measured N | model N |", "| --- | --- | --- |"]
-        lines += [f"| {p['y_m']:+.3f} | {p['measured_n']:.2f} | {p['model_n']:.2f} |"
-                  for p in box["pushes"]]
+    cylinders = force.get("cylinders") or []
+    if cylinders:
+        lines += ["| cylinder | seed | mass kg | measured N | mu m g N | error |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        lines += [f"| {c['object']} | {c.get('seed', 0)} | {c['mass_kg']} | "
+                  f"{c['measured_n']:.3f} | {c['expected_n']:.3f} | {c['relative_error']:.1%} |"
+                  for c in cylinders]
+    boxes = heavy_boxes(force)
+    if boxes:
+        seeds = [b.get("seed", 0) for b in boxes]
+        pushes = max(len(b["pushes"]) for b in boxes)
+        lines += ["", f"Heavy box, stiction rendered along the pushed face after {pushes} "
+                  "pushes, per seed (box frame y, m; the 5 kg mass at +0.12):", "",
+                  "| y m | model N | " + " | ".join(f"seed {s} N" for s in seeds) + " |",
+                  "| --- | --- | " + " | ".join("---" for _ in seeds) + " |"]
+        for i, b in enumerate(boxes[0]["bins"]):
+            cells = []
+            for box in boxes:
+                mine = box["bins"][i]
+                cells.append("-" if mine["rendered_n"] is None else
+                             f"{mine['rendered_n']:.2f} ({mine['relative_error']:.0%})")
+            lines.append(f"| {b['y_m']:+.2f} | {b['model_n']:.2f} | " + " | ".join(cells) + " |")
+        lines += ["", "| seed | pushes at y m (measured N / model N) | mean error |",
+                  "| --- | --- | --- |"]
+        for box in boxes:
+            where = ", ".join(f"{p['y_m']:+.3f} ({p['measured_n']:.2f} / {p['model_n']:.2f})"
+                              for p in box["pushes"])
+            error = box.get("mean_relative_error")
+            lines.append(f"| {box.get('seed', 0)} | {where} | "
+                         f"{'-' if error is None else format(error, '.1%')} |")
     return "\n".join(lines)
 
 

@@ -56,7 +56,7 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "--set selection.categorical_coverage=0,0.5 --set preset=default,paper")
     p.add_argument("--out", metavar="DIR", help="default bench/<time>")
     p.set_defaults(handler=run)
-    sub = p.add_subparsers(dest="bench_command", metavar="report")
+    sub = p.add_subparsers(dest="bench_command", metavar="report|docs")
     r = sub.add_parser("report", help="the tables and plots of a finished bench, from its "
                        "results.json", description="Render a bench's table, force checks "
                        "and targets (and with --plots its curve PNGs) from the results.json "
@@ -67,6 +67,15 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    "(what OUT/results.md holds)")
     r.add_argument("--plots", metavar="DIR", help="also write the curve PNGs here")
     r.set_defaults(handler=report_cmd)
+    d = sub.add_parser("docs", help="rewrite a doc's generated sections from the bench "
+                       "JSON each names", description="Render every section of FILE "
+                       "between '<!-- generated: JSON KIND -->' and '<!-- end generated -->' "
+                       "from the bench results JSON it names (relative to FILE); KIND is "
+                       "run, table, force or targets.")
+    d.add_argument("files", nargs="+", metavar="FILE", help="Markdown docs")
+    d.add_argument("--check", action="store_true", help="change nothing; exit 1 when a "
+                   "section differs from what its JSON renders")
+    d.set_defaults(handler=docs_cmd)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -136,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
                             on_start=progress.start, executor=executor)
     finally:
         placement = dict(getattr(executor, "placement", {}))
+        nodes = dict(getattr(executor, "nodes", {}))
         executor.close()
     print(f"cells: {reuse.summary(len(grid))}", flush=True)
     failed = {c: m for c, m in results.items() if m.get("status") == FAILED}
@@ -146,25 +156,34 @@ def run(args: argparse.Namespace) -> int:
     if args.force:
         from probefield.bench import force_checks
 
-        print("force validation: cylinders ...", flush=True)
-        force = {"cylinders": force_checks.cylinders()}
-        print("force validation: heavy box (3 pushes by the loop) ...", flush=True)
-        box_record = out / "runs" / "push-heavy-box-validation"
-        if box_record.exists():
-            import shutil
-
-            shutil.rmtree(box_record)
+        force_seeds = list(range(args.seeds))
+        print(f"force validation over seeds {', '.join(map(str, force_seeds))}: cylinders ...",
+              flush=True)
+        force = {"cylinders": [{"seed": seed, **row} for seed in force_seeds
+                               for row in force_checks.cylinders(seed)], "heavy_box": []}
         rate = {"training.steps_per_second": args.steps_per_second} if (
             args.steps_per_second > 0) else {}
-        force["heavy_box"] = force_checks.heavy_box(box_record, **rate)
+        for seed in force_seeds:
+            print(f"force validation: heavy box, seed {seed} (3 pushes by the loop) ...",
+                  flush=True)
+            box_record = out / "runs" / f"push-heavy-box-validation-s{seed}"
+            if box_record.exists():
+                import shutil
+
+                shutil.rmtree(box_record)
+            force["heavy_box"].append({"seed": seed, **force_checks.heavy_box(
+                box_record, seed=seed, **rate)})
     demo_wall = _time_demo(out) if args.demo else None
     command = "probefield bench " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(
         sys.argv) > 1 and sys.argv[1] == "bench" else "probefield bench"
     data = report.bench_data(results, force=force, demo_wall_s=demo_wall, command=command,
                              wall_s=time.perf_counter() - started,
                              cells={"reused": reuse.reused, "continued": reuse.continued,
-                                    "stale": reuse.stale, "placement": placement},
-                             executor=args.executor)
+                                    "stale": reuse.stale, "placement": placement,
+                                    "nodes": nodes},
+                             executor=args.executor, threads=cell_threads(args.workers))
+    if (placement_text := report.placement_line(data)) is not None:
+        print(placement_text)
     print()
     print(summary.markdown_table(data["rows"]))
     if force:
@@ -266,6 +285,31 @@ def report_cmd(args: argparse.Namespace) -> int:
         print()
         print(report.targets_markdown(data))
     return 0
+
+
+def docs_cmd(args: argparse.Namespace) -> int:
+    """`probefield bench docs FILE...`: the generated sections, rewritten or checked."""
+    from probefield.bench import doc_sections
+
+    differ = 0
+    for name in args.files:
+        doc = Path(name)
+        try:
+            text = doc.read_text()
+            stale = doc_sections.stale(text, doc)
+            if stale and not args.check:
+                doc.write_text(doc_sections.render(text, doc))
+        except (OSError, doc_sections.DocSectionError) as exc:
+            raise CliError(str(exc)) from None
+        count = len(doc_sections.SECTION.findall(text))
+        if args.check:
+            differ += len(stale)
+            for section in stale:
+                print(f"{doc}: generated section '{section}' differs from its JSON "
+                      f"(run: probefield bench docs {doc})")
+        print(f"{doc}: {count} generated section(s), {len(stale)} "
+              f"{'differ' if args.check else 'rewritten'}")
+    return 1 if differ else 0
 
 
 def _time_demo(out: Path) -> float:
