@@ -53,6 +53,14 @@ def bench(executor: str, grid: list[str], out: Path) -> float:
     return wall
 
 
+def _commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
+                              capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--order", default="local,ray", help="which executor runs first")
@@ -80,6 +88,7 @@ def main() -> int:
             "grid": grid, "order": args.order, "cells": cells, "wall_s": walls,
             "overhead": overhead, "bar": BAR, "passed": overhead <= BAR,
             "scores_identical": same, "cpus": os.cpu_count(), "machine": platform.platform(),
+            "commit": _commit(),
         }, indent=1) + "\n")
     return 0 if overhead <= BAR and same else 1
 

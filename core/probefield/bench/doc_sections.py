@@ -9,7 +9,9 @@ the doc, like a Markdown link) and what to render from it, and a closing one:
 
 `probefield bench docs FILE` rewrites every section from its JSON; `--check` only says
 which differ, so a test can hold the docs to the data (a hand edit between the markers
-fails it). What a section can hold is `KINDS`.
+fails it). What a section can hold is `KINDS`;
+the JSON is a bench's `results.json`, or for `overhead` what `benchmarks/ray_overhead.py
+--json` wrote.
 """
 
 from __future__ import annotations
@@ -31,12 +33,25 @@ def _run_line(data: Mapping[str, Any]) -> str:
     return "\n".join(lines + ([placement + "."] if placement else []))
 
 
+def _overhead(data: Mapping[str, Any]) -> str:
+    """`benchmarks/ray_overhead.py --json`: the same grid on both executors, back to back."""
+    walls = data["wall_s"]
+    verdict = "PASS" if data["passed"] else "FAIL"
+    commit = f"commit {data['commit']}, " if data.get("commit") else ""
+    return (f"`{data['command']}` ({commit}{data['cells']} cells, {data['cpus']} CPUs, order "
+            f"{data['order']}): local {walls['local']:.0f} s, ray {walls['ray']:.0f} s, Ray's "
+            f"overhead {data['overhead']:+.1%} of the local wall time ({verdict} against "
+            f"{data['bar']:.0%}); every cell's scores "
+            f"{'identical' if data['scores_identical'] else 'DIFFERENT'} on the two.")
+
+
 #: What a generated section can hold, each rendered from one bench's data.
 KINDS: dict[str, Callable[[Mapping[str, Any]], str]] = {
     "run": _run_line,
     "table": lambda data: summary.markdown_table(data["rows"]),
     "force": lambda data: summary.force_markdown(data.get("force") or {}),
     "targets": report.targets_markdown,
+    "overhead": _overhead,
 }
 
 
