@@ -268,3 +268,36 @@ def test_a_cells_key_reads_its_arguments_as_run_does():
     assert set(RUN_FLAGS) <= {a for a in args if a.startswith("--")}
     by_run = load_run_config(**_overrides(build_parser().parse_args(["run", *args])))
     assert load_run_config(**run_overrides(args)) == by_run
+
+
+def test_each_cell_is_reported_when_it_finishes_not_in_grid_order(tmp_path):
+    """On Ray every cell is in flight at once: a slow first cell must not hold back the
+    progress lines of those that finished before it."""
+    import threading
+
+    from probefield.bench.grid import run_cells
+
+    slow, quick = Cell("tiny-test", "entropy", 0, "poke"), Cell("tiny-test", "random", 0, "poke")
+    release = threading.Event()
+
+    class Executor:
+        name = "ray"  # every cell submitted at once, as on Ray
+
+        def run(self, command, record):
+            if record.name == slow.name:
+                assert release.wait(30), "the quick cell was never reported"
+            record.mkdir(parents=True, exist_ok=True)
+            (record / "metrics.json").write_text(json.dumps(
+                {"status": "finished", "interactions": 1, "miou": 0.5}))
+            return 0, ""
+
+    reported = []
+
+    def done(cell, metrics):
+        reported.append(cell)
+        release.set()  # the quick cell's line is out: the slow one may finish
+
+    results = run_cells([slow, quick], tmp_path, interactions=1, workers=1, extra=[],
+                        on_done=done, executor=Executor())
+    assert reported == [quick, slow]
+    assert list(results) == [slow, quick]  # the table still follows the grid

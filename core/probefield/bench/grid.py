@@ -16,7 +16,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -221,13 +221,16 @@ def run_cells(grid: list[Cell], out: Path, *, interactions: int, workers: int,
                  time.perf_counter() - started)
         return cell, metrics
 
-    results: dict[Cell, dict[str, Any]] = {}
+    finished: dict[Cell, dict[str, Any]] = {}
     with ThreadPoolExecutor(max_workers=in_flight) as pool:
-        for cell, metrics in pool.map(guarded, grid):
-            results[cell] = metrics
+        # reported as each finishes, not in grid order: on Ray every cell is in flight at
+        # once, and one slow first cell would otherwise hold back every line after it
+        for future in as_completed([pool.submit(guarded, cell) for cell in grid]):
+            cell, metrics = future.result()
+            finished[cell] = metrics
             if on_done is not None:
                 on_done(cell, metrics)
-    return results
+    return {cell: finished[cell] for cell in grid}
 
 
 def _set_aside(out: Path, name: str) -> str:
