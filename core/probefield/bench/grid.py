@@ -53,7 +53,8 @@ class Cell:
     @property
     def name(self) -> str:
         swept = "".join(f"-{key}={value}" for key, value in self.settings)
-        return f"{self.scene}-{self.strategy}-s{self.seed}{swept}"
+        scene = self.scene.replace(":", "-")  # gen:material:3 -> gen-material-3
+        return f"{scene}-{self.strategy}-s{self.seed}{swept}"
 
 
 def sweep_values(text: str) -> tuple[str, list[str]]:

@@ -95,7 +95,12 @@ def run(args: argparse.Namespace) -> int:
     from probefield.selection.strategies import known_strategies
 
     registry = shared_registry()
-    scenes = [s for s in args.scenes.split(",") if s]
+    from probefield.scenes.generated import expand
+
+    try:
+        scenes = expand([s for s in args.scenes.split(",") if s])
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
     strategies = [s for s in args.strategies.split(",") if s]
     for scene in scenes:
         try:

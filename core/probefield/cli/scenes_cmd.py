@@ -236,6 +236,39 @@ def render_scene(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_generate(sub: argparse._SubParsersAction) -> None:
+    from probefield.scenes.generated import FAMILIES
+
+    cmd = sub.add_parser(
+        "generate", help="write a generated scene of a family (gen:FAMILY:N names it too)",
+        description="Draw a scene of FAMILY from seed N: 4-10 objects, their shapes, sizes, "
+        "poses, clutter, colours and the table. The same seed gives the same file on any "
+        "machine; gen:FAMILY:N names that scene wherever a scene name goes.")
+    cmd.add_argument("family", choices=sorted(FAMILIES))
+    cmd.add_argument("--seed", type=int, default=0, metavar="N")
+    cmd.add_argument("--out", type=Path, metavar="FILE", help="write the scene file here "
+                     "(its mesh files beside it); default: print it")
+    cmd.set_defaults(handler=generate_scene)
+
+
+def generate_scene(args: argparse.Namespace) -> int:
+    from probefield.scenes import generated
+
+    try:
+        text, meshes = generated.generate(args.family, args.seed)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    if args.out is None:
+        if meshes:
+            raise CliError(f"gen:{args.family}:{args.seed} has mesh files "
+                           f"({', '.join(meshes)}): give --out FILE to write them beside it")
+        print(text, end="")
+        return 0
+    generated.write(args.family, args.seed, args.out)
+    print(f"wrote {args.out}" + (f" and {len(meshes)} mesh file(s)" if meshes else ""))
+    return 0
+
+
 SUBCOMMANDS: tuple[Callable[[argparse._SubParsersAction], None], ...] = (
-    _add_list, _add_show, _add_schema, _add_validate, _add_render,
+    _add_list, _add_show, _add_schema, _add_validate, _add_render, _add_generate,
 )

@@ -44,6 +44,13 @@ def builtin_scene_names() -> list[str]:
 
 
 def _locate(name_or_path: str | Path) -> Path:
+    from probefield.scenes import generated
+
+    if generated.is_generated(name_or_path):
+        try:
+            return generated.materialise(str(name_or_path))
+        except ValueError as exc:
+            raise SceneError(f"{exc}; families: {', '.join(generated.FAMILIES)}") from None
     candidate = Path(name_or_path)
     if candidate.suffix in (".yaml", ".yml") or candidate.exists():
         if not candidate.exists():
@@ -53,7 +60,7 @@ def _locate(name_or_path: str | Path) -> Path:
     if str(name_or_path) not in names:
         raise SceneError(
             f"unknown scene {str(name_or_path)!r}; built-in scenes: {', '.join(names)} "
-            "(or give a path to a .yaml file)"
+            "(or give a path to a .yaml file, or gen:FAMILY:N for a generated one)"
         )
     return Path(str(resources.files(BUILTIN_PACKAGE) / f"{name_or_path}.yaml"))
 
