@@ -15,6 +15,10 @@ from probefield.evaluation.metrics import interactions_to
 
 #: Targets of the bench (issue 7): mean over seeds, <= 30 interactions.
 MIOU_TARGETS = {"material-objects": 0.91, "laundry-pile": 0.89, "rigidity-mix": 0.91}
+#: Targets of the generated families (issue 19): mean final mIoU over their scenes, and
+#: the spectrometer's labels right at >= this share of the readings away from boundaries.
+FAMILY_TARGETS = {"gen:material": 0.91, "gen:rigidity": 0.91, "gen:laundry": 0.89}
+READINGS_RIGHT = 0.95
 SEGMENT_GAP_SCENE, SEGMENT_GAP = "laundry-pile", 0.25
 CYLINDER_TOLERANCE, BOX_TOLERANCE = 0.10, 0.15
 DEMO_LIMIT_S = 300.0
@@ -40,11 +44,13 @@ def _mean_std(values: list[float]) -> tuple[float | None, float | None]:
 
 def table_rows(results: Mapping[Cell, Mapping[str, Any]]) -> list[dict[str, Any]]:
     """One row per scene and strategy, and for the segment baseline a second row scored
-    as the paper scored it (`propagated_miou`: its readings over its segments, no field)."""
+    as the paper scored it (`propagated_miou`: its readings over its segments, no field).
+    Generated scenes (`gen:FAMILY:N`) give one row per family instead, over its scenes and
+    seeds, with a 95 % interval of the mean."""
     groups: dict[tuple[str, str, tuple[tuple[str, str], ...]],
                  list[tuple[Cell, Mapping[str, Any]]]] = defaultdict(list)
     for cell, metrics in results.items():
-        groups[cell.scene, cell.strategy, cell.settings].append((cell, metrics))
+        groups[family_of(cell.scene), cell.strategy, cell.settings].append((cell, metrics))
     rows = []
     for (scene, strategy, settings), runs in sorted(groups.items()):
         key = "miou" if any("miou" in m for _, m in runs) else "l1"
@@ -53,8 +59,35 @@ def table_rows(results: Mapping[Cell, Mapping[str, Any]]) -> list[dict[str, Any]
             found.append(_row(scene, f"{strategy} {PROPAGATED_SUFFIX}", runs, PROPAGATED))
         for row in found:
             row["settings"] = dict(settings)
+            if scene.startswith(GENERATED):
+                row["scenes"] = len({c.scene for c, _ in runs})
+                for k in ("final", "at_10", "at_20"):
+                    row[f"{k}_ci95"] = _ci95(
+                        [m.get(key) if k == "final" else at(m.get("curve", []), key,
+                                                           int(k[3:]))
+                         for _, m in runs])
         rows += found
     return rows
+
+
+#: How a generated scene's name starts, and its family row's scene column.
+GENERATED = "gen:"
+
+
+def family_of(scene: str) -> str:
+    """`gen:material:3` -> `gen:material` (its family's row); other scenes are their own."""
+    return ":".join(scene.split(":")[:2]) if scene.startswith(GENERATED) else scene
+
+
+def _ci95(values: list[Any]) -> float | None:
+    """The half-width of a 95 % t-interval of the mean (None for fewer than 2 values)."""
+    values = [float(v) for v in values if v is not None and np.isfinite(v)]
+    if len(values) < 2:
+        return None
+    from scipy import stats
+
+    return float(stats.t.ppf(0.975, len(values) - 1) * np.std(values, ddof=1)
+                 / np.sqrt(len(values)))
 
 
 def _row(scene: str, strategy: str, runs: list[tuple[Cell, Mapping[str, Any]]], key: str
@@ -85,6 +118,14 @@ def _row(scene: str, strategy: str, runs: list[tuple[Cell, Mapping[str, Any]]], 
                                     for _, m in runs if "contacts" in m])
     row["collisions"], _ = _mean_std([(m.get("failures") or {}).get("collision", 0)
                                       for _, m in runs])
+    row["failed"], _ = _mean_std([sum((m.get("failures") or {}).values()) for _, m in runs])
+    # the converter's labels against the truth at the read spot, away from boundaries,
+    # pooled over the runs' readings
+    scored = [r for _, m in runs for r in (m.get("readings") or {}).values()
+              if r.get("interior_n")]
+    right = sum(r["interior_accuracy"] * r["interior_n"] for r in scored)
+    total = sum(r["interior_n"] for r in scored)
+    row["readings_right"] = right / total if total else None
     return row
 
 
@@ -99,27 +140,39 @@ def _fmt(value: float | None, std: float | None = None, digits: int = 3) -> str:
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
-    """The table; a bench with `--set` sweeps gains a column per swept field."""
+    """The table; a bench with `--set` sweeps gains a column per swept field. A generated
+    family's row gives its mean with the 95 % interval in brackets (the others: ± std)."""
     swept = sorted({k for r in rows for k in r.get("settings") or {}})
     lines = ["| scene | mode | strategy | " + "".join(f"{k} | " for k in swept)
              + "seeds | metric | final | @10 | @20 | NoI@0.9 "
-             "| false conf. | held-out | interactions | knocks/run | collisions/run | wall s |",
+             "| false conf. | held-out | readings right | interactions | failed/run "
+             "| knocks/run | collisions/run | wall s |",
              "| --- | --- | --- | " + "--- | " * len(swept)
              + "--- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
-             "| --- |"]
+             "| --- | --- | --- | --- |"]
     for r in rows:
         noi = (f"{r['noi']:.1f} ({r['noi_reached']}/{r['seeds']})" if r["noi"] is not None
                else f"- (0/{r['seeds']})")
         values = "".join(f"{(r.get('settings') or {}).get(k, '-')} | " for k in swept)
+        runs = f"{r['seeds']} ({r['scenes']} scenes)" if "scenes" in r else f"{r['seeds']}"
         lines.append(
-            f"| {r['scene']} | {r['mode']} | {r['strategy']} | {values}{r['seeds']} | "
+            f"| {r['scene']} | {r['mode']} | {r['strategy']} | {values}{runs} | "
             f"{r['metric']} | "
-            f"{_fmt(r['final'], r['final_std'])} | {_fmt(r['at_10'], r['at_10_std'])} | "
-            f"{_fmt(r['at_20'], r['at_20_std'])} | {noi} | {_fmt(r['false_confidence'])} | "
-            f"{_fmt(r['heldout'])} | {_fmt(r['interactions'], digits=1)} | "
+            f"{_spread(r, 'final')} | {_spread(r, 'at_10')} | {_spread(r, 'at_20')} | {noi} | "
+            f"{_fmt(r['false_confidence'])} | {_fmt(r['heldout'])} | "
+            f"{_fmt(r.get('readings_right'))} | {_fmt(r['interactions'], digits=1)} | "
+            f"{_fmt(r.get('failed'), digits=1)} | "
             f"{_fmt(r.get('contacts'), digits=1)} | {_fmt(r.get('collisions'), digits=1)} | "
             f"{_fmt(r['wall_s'], digits=0)} |")
     return "\n".join(lines)
+
+
+def _spread(row: Mapping[str, Any], key: str) -> str:
+    value = row[key]
+    if value is None or f"{key}_ci95" not in row:
+        return _fmt(value, row.get(f"{key}_std"))
+    ci = row[f"{key}_ci95"]
+    return _fmt(value) + ("" if ci is None else f" [{value - ci:.3f}, {value + ci:.3f}]")
 
 
 def targets(rows: list[dict[str, Any]], force: Mapping[str, Any] | None,
@@ -146,6 +199,12 @@ def _grid_targets(rows: list[dict[str, Any]]) -> list[tuple[str, bool | None, st
         value = None if row is None else row["final"]
         out.append((f"{scene}: entropy mIoU >= {bar}", None if value is None else value >= bar,
                     _fmt(value)))
+    for family, bar in FAMILY_TARGETS.items():
+        row = by.get((family, "entropy"))
+        if row is not None:
+            out.append((f"{family}: entropy mIoU >= {bar} (mean over its scenes)",
+                        None if row["final"] is None else row["final"] >= bar,
+                        _spread(row, "final")))
     for scene in sorted({r["scene"] for r in rows}):
         e, r = by.get((scene, "entropy")), by.get((scene, "random"))
         if e is None or r is None or e["metric"] != "miou":
@@ -153,8 +212,21 @@ def _grid_targets(rows: list[dict[str, Any]]) -> list[tuple[str, bool | None, st
         for k in (10, 20):
             if e[f"at_{k}"] is None or r[f"at_{k}"] is None:
                 continue
+            if scene.startswith(GENERATED):  # over many scenes: the intervals must part
+                e_ci, r_ci = e.get(f"at_{k}_ci95") or 0.0, r.get(f"at_{k}_ci95") or 0.0
+                out.append((f"{scene}: entropy above random at {k}, 95 % intervals apart",
+                            e[f"at_{k}"] - e_ci > r[f"at_{k}"] + r_ci,
+                            f"{_spread(e, f'at_{k}')} vs {_spread(r, f'at_{k}')}"))
+                continue
             out.append((f"{scene}: entropy above random at {k}", e[f"at_{k}"] > r[f"at_{k}"],
                         f"{e[f'at_{k}']:.3f} vs {r[f'at_{k}']:.3f}"))
+    for row in rows:
+        if row["scene"].startswith(GENERATED) and row["mode"] == "spectro" \
+                and row.get("readings_right") is not None:
+            out.append((f"{row['scene']} {row['strategy']}: spectrometer labels right away "
+                        f"from boundaries >= {READINGS_RIGHT:.0%}",
+                        row["readings_right"] >= READINGS_RIGHT,
+                        f"{row['readings_right']:.1%}"))
     e = by.get((SEGMENT_GAP_SCENE, "entropy"))
     s = by.get((SEGMENT_GAP_SCENE, "segment"))
     p = by.get((SEGMENT_GAP_SCENE, f"segment {PROPAGATED_SUFFIX}"))

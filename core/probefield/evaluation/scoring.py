@@ -38,6 +38,35 @@ def truth_for_head(scene: Scene, spec: HeadSpec, truth: Mapping[str, NDArray], s
     return image.astype(float)
 
 
+#: Pixels (of the capture) around a reading within which the truth must not change for the
+#: reading to count as away from a boundary.
+BOUNDARY_PX = 6
+
+
+def truth_at(scene: Scene, head: str, truth: Mapping[str, NDArray] | None, u: float, v: float
+             ) -> tuple[str | float | None, bool | None]:
+    """(what the simulator says is at capture pixel (u, v) for `head`, whether the truth is
+    the same all around it within BOUNDARY_PX); (None, None) without ground truth. A
+    categorical head's truth is its class name, a continuous one's its value."""
+    if truth is None or head not in truth or head not in scene.properties:
+        return None, None
+    image = np.asarray(truth[head])
+    row, col = round(v), round(u)
+    if not (0 <= row < image.shape[0] and 0 <= col < image.shape[1]):
+        return None, None
+    r = BOUNDARY_PX
+    patch = image[max(row - r, 0):row + r + 1, max(col - r, 0):col + r + 1]
+    prop = scene.properties[head]
+    if isinstance(prop, CategoricalProperty):
+        index = int(image[row, col])
+        name = prop.classes[index] if 0 <= index < len(prop.classes) else None
+        return name, bool(np.all(patch == index))
+    value = float(image[row, col])
+    if not np.isfinite(value):
+        return None, None
+    return value, bool(np.all(np.isclose(patch, value, rtol=0.05)))
+
+
 def score_view(maps: ViewMaps, scene: Scene, specs: Mapping[str, HeadSpec], width: int
                ) -> dict[str, dict[str, float]]:
     """{head: {miou, false_confidence} or {l1, relative_error}} for one view; {} without truth.

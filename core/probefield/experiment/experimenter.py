@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from probefield.camera.scan_view import measured_point
-from probefield.evaluation.scoring import mean_uncertainty
+from probefield.evaluation.scoring import mean_uncertainty, truth_at
 from probefield.experiment.acting import Outcome, act
 from probefield.experiment.active_mode import ActiveMode, RunRefused, activate, label_name
 from probefield.experiment.disturbance import DisturbanceDetector
@@ -303,7 +303,9 @@ class Experimenter:
             reason = NO_CLEAR_PATH
             message = (f"{message}; then " if message else "") + (
                 f"no checked path back to the view: {self.state.stuck}")
+        truth, interior = truth_at(self.scene, mode.head.name, view.truth, *native)
         return Interaction(
+            truth=truth, truth_interior=interior,
             index=index + 1, mode=mode.id, property=mode.head.name, view=selection.view,
             keyframe=view.keyframe, pixel=selection.pixel, pixel_native=native,
             point=selection.point, normal=selection.normal, surface_point=surface,

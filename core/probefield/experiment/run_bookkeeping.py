@@ -7,6 +7,8 @@ import logging
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from probefield.evaluation.scoring import score_heldout, score_view
 from probefield.evaluation.segment_baseline import propagated_scores
 from probefield.experiment.active_mode import ActiveMode
@@ -23,6 +25,30 @@ from probefield.robot.backend import SimulatorFacilities
 from probefield.scenes.schema import Scene
 
 log = logging.getLogger(__name__)
+
+
+def reading_scores(entries: Sequence[Interaction]) -> dict[str, dict[str, Any]]:
+    """Per property, how the labels compare with the truth at the read spot: for classes
+    the share right, over all readings and over those away from any boundary (where one
+    spot can cover two surfaces); for values the median relative error. Empty without
+    ground truth."""
+    out: dict[str, dict[str, Any]] = {}
+    for head in sorted({e.property for e in entries}):
+        scored = [e for e in entries if e.property == head and e.success
+                  and e.label is not None and e.truth is not None]
+        if not scored:
+            continue
+        if isinstance(scored[0].truth, str):
+            right = [e.label.name == e.truth for e in scored]
+            inner = [e.label.name == e.truth for e in scored if e.truth_interior]
+            out[head] = {"n": len(right), "accuracy": sum(right) / len(right),
+                         "interior_n": len(inner),
+                         "interior_accuracy": sum(inner) / len(inner) if inner else None}
+        else:
+            errors = [abs(float(e.label.value) - float(e.truth)) / max(abs(float(e.truth)),
+                                                                       1e-9) for e in scored]
+            out[head] = {"n": len(errors), "median_relative_error": float(np.median(errors))}
+    return out
 
 
 class RunBook:
@@ -107,6 +133,9 @@ class RunBook:
         if state.stuck is not None:
             run["stuck"] = state.stuck
         run.update(self.safety.metrics())
+        scored = reading_scores(state.entries)
+        if scored:
+            run["readings"] = scored
         return run_metrics(run, state.curve, self.trainer.heads, state.heldout)
 
     def write_metrics(self, state: RunState) -> None:

@@ -95,6 +95,12 @@ class Interaction(BaseModel):
                                   "`converter_error`).")
     label: RecordedLabel | None = None
     labelled_keyframes: list[int] = Field(default_factory=list)
+    truth: str | float | None = Field(None, description="What the simulator says is at the "
+                                      "read pixel (the property's class, or its value); None "
+                                      "without ground truth (a real robot). The bench scores "
+                                      "the readings by it (reading accuracy).")
+    truth_interior: bool | None = Field(None, description="The truth is the same all around "
+                                        "the read pixel (not on a boundary).")
     disturbance: bool = Field(False, description="The look again found the scene disturbed.")
     reading: dict[str, Any] | None = Field(None, description="The trace's summary: per "
                                            "channel shape, unit, min, max; the meta.")
