@@ -58,3 +58,31 @@ def test_table_class_is_ruled_out_above_the_table_plane():
     np.testing.assert_allclose(probs[0, 1], [0.0, 0.5, 0.5])
     assert entropy[0, 1] == pytest.approx(1.0)  # undecided between the two object classes
     assert entropy[0, 0] < 0.5
+
+
+def test_the_papers_absolute_clip_differs_from_the_relative_one_on_a_sure_map():
+    from probefield.selection.entropy_selector import clip_above
+
+    sure = np.array([[0.5, 0.4, 0.2, 0.1]])  # nowhere above 0.7: the paper clips nothing
+    np.testing.assert_allclose(clip_above(sure, 0.7), sure)
+    np.testing.assert_allclose(clip_high(sure, 0.7), [[0.0, 0.0, 0.2, 0.1]])
+    unsure = np.array([[1.0, 0.9, 0.75, 0.6]])
+    np.testing.assert_allclose(clip_above(unsure, 0.7), [[0.0, 0.0, 0.0, 0.6]])
+
+
+def test_the_papers_rules_are_strategies_of_their_own():
+    from probefield.plugin_host import shared_registry
+    from probefield.selection.strategies import known_strategies, make_strategy
+
+    registry = shared_registry()
+    assert {"paper-clip", "paper-gaussian"} <= set(known_strategies(registry))
+    clip = make_strategy("paper-clip", registry)
+    allowed = np.ones((1, 4), bool)
+    # on a map unsure only at 0.75-1.0 the best unclipped pixel is the 0.6 one
+    assert clip.choose({"entropy": np.array([[1.0, 0.9, 0.75, 0.6]])}, allowed,
+                       np.random.default_rng(0)) == (0, 3)
+    clip.for_mode(type("M", (), {"boundary_readings": True})())  # its rule, whatever the mode
+    assert clip.suppression == "clip" and clip.clip == "absolute"
+    assert make_strategy("paper-gaussian", registry).suppression == "gaussian"
+    with pytest.raises(ValueError, match="relative"):
+        make_strategy("entropy", registry, clip="sideways")

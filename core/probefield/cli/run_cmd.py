@@ -33,7 +33,8 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
     p.add_argument("--mode", action="append", dest="modes", metavar="ID",
                    help="interaction mode (repeat for several properties in one run)")
     p.add_argument("--interactions", type=int, metavar="N")
-    p.add_argument("--strategy", help="entropy, random, segment or a plugin's strategy")
+    p.add_argument("--strategy", help="entropy, paper-clip, paper-gaussian, random, segment "
+                   "or a plugin's strategy")
     p.add_argument("--preset", choices=("default", "paper"), help="neural-field preset")
     p.add_argument("--seed", type=int)
     p.add_argument("--robot", metavar="KIND",

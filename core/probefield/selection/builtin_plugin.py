@@ -15,6 +15,10 @@ def register_strategies(register: RegisterPart) -> None:
     here = "probefield.selection.strategies"
     register("entropy", f"{here}:EntropyStrategy",
              "the paper's rule: most uncertain pixel, boundary ridges suppressed (default)")
+    register("paper-clip", f"{here}:PaperClipStrategy",
+             "the paper's text: entropy with values above 0.7 set to zero (baseline)")
+    register("paper-gaussian", f"{here}:PaperGaussianStrategy",
+             "the paper's other rule: entropy blurred with a 41 px kernel (baseline)")
     register("random", f"{here}:RandomStrategy", "uniform over feasible pixels (ablation)")
     register("segment", f"{here}:SegmentStrategy",
              "the paper's class-agnostic baseline: one reading per segment, propagated")

@@ -17,10 +17,21 @@ KERNEL_AT_640 = 41
 
 
 def clip_high(score: NDArray, fraction: float = 0.7) -> NDArray[np.float64]:
-    """Set values above `fraction` of the maximum to zero (boundary suppression by clipping)."""
+    """Set values above `fraction` of the maximum to zero (boundary suppression by clipping,
+    relative: some pixels are always clipped, however sure or unsure the whole map is)."""
     score = np.asarray(score, dtype=float)
     top = float(np.nanmax(score)) if np.isfinite(score).any() else 0.0
     return np.where(score > fraction * top, 0.0, score)
+
+
+def clip_above(score: NDArray, threshold: float = 0.7) -> NDArray[np.float64]:
+    """Set values above `threshold` itself to zero: the paper's rule as its text states it
+    ("setting values above a threshold to zero", threshold 0.7, on the normalised entropy
+    of the maps here). Unlike `clip_high` it clips nothing in a map that is sure
+    everywhere, and everything in one that is unsure everywhere (the first query, before
+    any label, then falls to the tie-break)."""
+    score = np.asarray(score, dtype=float)
+    return np.where(score > threshold, 0.0, score)
 
 
 def gaussian_smooth(score: NDArray, kernel_at_640: int = KERNEL_AT_640) -> NDArray[np.float64]:

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from probefield.selection.entropy_selector import (
     KERNEL_AT_640,
+    clip_above,
     clip_high,
     erode_min,
     gaussian_smooth,
@@ -63,8 +64,9 @@ def _score_map(view_maps: Mapping[str, NDArray]) -> NDArray[np.float64]:
 class EntropyStrategy:
     """The paper's rule: suppress boundary ridges, then take the most uncertain pixel.
 
-    `suppression` is 'clip' (the paper's default: values above `clip_fraction` of the max
-    set to zero), 'gaussian' (blur with a kernel of `kernel_at_640` scaled to the width),
+    `suppression` is 'clip' (values above `clip_fraction` of the max set to zero, or with
+    `clip: absolute` above `clip_fraction` itself, as the paper's text has it), 'gaussian'
+    (blur with a kernel of `kernel_at_640` scaled to the width),
     'erode' (each pixel's minimum over a window of half that kernel: ridges vanish, broad
     uncertain regions stay), 'none', or 'auto' (the default): chosen by the mode it serves
     (`for_mode`), 'clip' before any.
@@ -73,11 +75,15 @@ class EntropyStrategy:
     suppression: str = "auto"
     clip_fraction: float = 0.7
     kernel_at_640: int = KERNEL_AT_640
+    clip: str = "relative"
 
     def __post_init__(self) -> None:
         if self.suppression not in ("auto", "clip", "gaussian", "erode", "none"):
             raise ValueError(f"suppression must be 'auto', 'clip', 'gaussian', 'erode' or "
                              f"'none', got {self.suppression!r}")
+        if self.clip not in ("relative", "absolute"):
+            raise ValueError(f"clip must be 'relative' (of the map's maximum) or 'absolute' "
+                             f"(the threshold itself), got {self.clip!r}")
 
     def for_mode(self, manifest: Any) -> None:
         """'auto' suppression, decided by the mode: the ridges along the map's boundaries
@@ -91,12 +97,29 @@ class EntropyStrategy:
         score = _score_map(view_maps)
         finite = np.isfinite(score)
         if self.suppression in ("clip", "auto"):
-            score = clip_high(score, self.clip_fraction)
+            score = (clip_above(score, self.clip_fraction) if self.clip == "absolute"
+                     else clip_high(score, self.clip_fraction))
         elif self.suppression == "gaussian":
             score = gaussian_smooth(score, self.kernel_at_640)
         elif self.suppression == "erode":
             score = erode_min(score, self.kernel_at_640 // 2)
         return pick_best(score, np.asarray(allowed, dtype=bool) & finite, rng)
+
+
+@dataclass
+class PaperClipStrategy(EntropyStrategy):
+    """The paper's rule as its text states it, for baseline rows: entropy with values above
+    the threshold 0.7 set to zero (`clip: absolute`), whatever the mode."""
+
+    suppression: str = "clip"
+    clip: str = "absolute"
+
+
+@dataclass
+class PaperGaussianStrategy(EntropyStrategy):
+    """The paper's other rule: entropy blurred with its 41 px kernel (at 640 px wide)."""
+
+    suppression: str = "gaussian"
 
 
 @dataclass
