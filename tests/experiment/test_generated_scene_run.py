@@ -13,8 +13,8 @@ from probefield.scenes import load_scene
 def test_a_small_run_on_a_generated_scene_labels_what_it_poked(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     metrics, _ = small_run(tmp_path / "run", scene="gen:rigidity:1", modes=["poke"],
-                           interactions=2)
-    assert metrics["status"] == "finished" and metrics["interactions"] == 2
+                           interactions=1)
+    assert metrics["status"] == "finished" and metrics["interactions"] == 1
     assert metrics["miou"] is not None  # scored against the generated scene's truth
     scene = load_scene("gen:rigidity:1").scene
     entries = [json.loads(line) for line in

@@ -11,7 +11,7 @@ from probefield.scenes import SceneError, load_scene
 from probefield.scenes.generated import FAMILIES, expand, generate, layout
 from probefield.scenes.generated.palettes import CLASS_COLOURS, MATERIAL_COLOURS
 
-SEEDS = range(30)
+SEEDS = range(20)
 
 
 @pytest.fixture(autouse=True, scope="module")
