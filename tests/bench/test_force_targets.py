@@ -51,3 +51,12 @@ def test_a_bench_from_before_seeds_still_renders():
     force = {"cylinders": _cylinders(0, 0.01), "heavy_box": old}
     assert "10.3%" in force_markdown(force)
     assert _verdicts(force)["heavy-box profile within 15% of the model on every seed"][0]
+
+
+def test_a_cylinder_that_was_not_measured_fails_the_target_and_says_why():
+    missing = {"seed": 2, "object": "cylinder-1500g", "mass_kg": 1.5, "expected_n": 3.0,
+               "measured_n": None, "relative_error": None, "error": "no IK solution"}
+    force = {"cylinders": _cylinders(0, 0.01) + [missing], "heavy_box": []}
+    passed, figure = _verdicts(force)["cylinders within 10% of mu m g"]
+    assert passed is False and "1 not measured" in figure
+    assert "not measured: no IK solution" in force_markdown(force)

@@ -33,7 +33,7 @@ def cylinders(seed: int = 0) -> list[dict[str, Any]]:
     """Measured and expected stiction of each cylinder of `push-cylinders`."""
     from probefield.plugin_host import shared_registry
     from probefield.sim.factory import make_sim_robot
-    from probefield_sdk import InteractionTarget
+    from probefield_sdk import InteractionFailed, InteractionTarget
     from probefield_sdk.mode_parts import build_mode
 
     registry = shared_registry()
@@ -48,12 +48,19 @@ def cylinders(seed: int = 0) -> list[dict[str, Any]]:
         for obj in cylinders:
             centre = sim.data.xpos[sim.model.body(obj.name).id].copy()
             target = InteractionTarget(centre - [obj.shape.radius, 0.0, 0.0], [-1.0, 0.0, 0.0])
-            label = push.converter.convert(push.primitive.execute(robot, target, push.sensor))
-            robot.move_joints(sim.world.home)  # up and away before the next approach
             expected = obj.physics.friction * obj.physics.mass_kg * G
-            out.append({"object": obj.name, "mass_kg": obj.physics.mass_kg,
-                        "measured_n": float(label.value), "expected_n": expected,
-                        "relative_error": abs(float(label.value) - expected) / expected})
+            row = {"object": obj.name, "mass_kg": obj.physics.mass_kg, "expected_n": expected}
+            try:
+                label = push.converter.convert(push.primitive.execute(robot, target,
+                                                                      push.sensor))
+            except InteractionFailed as exc:  # reported, not measured; the others go on
+                log.error("force check: %s not measured: %s", obj.name, exc)
+                out.append({**row, "measured_n": None, "relative_error": None,
+                            "error": str(exc)})
+            else:
+                out.append({**row, "measured_n": float(label.value),
+                            "relative_error": abs(float(label.value) - expected) / expected})
+            robot.move_joints(sim.world.home)  # up and away before the next approach
     finally:
         sim.close()
     return out

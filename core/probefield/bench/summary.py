@@ -254,12 +254,17 @@ def _other_targets(force: Mapping[str, Any] | None, demo_wall_s: float | None
     out: list[tuple[str, bool | None, str]] = []
     if force:
         cylinders = force.get("cylinders", [])
-        worst = max((c["relative_error"] for c in cylinders), default=None)
-        if worst is not None:
+        measured = [c["relative_error"] for c in cylinders if c.get("relative_error") is not None]
+        missing = [c for c in cylinders if c.get("relative_error") is None]
+        if cylinders:
             seeds = len({c.get("seed", 0) for c in cylinders})
             over = f" over {seeds} seeds" if seeds > 1 else ""
+            figure = f"worst {max(measured):.1%}{over}" if measured else "none measured"
+            if missing:  # a push that failed is not a pass
+                figure += f"; {len(missing)} not measured"
             out.append((f"cylinders within {CYLINDER_TOLERANCE:.0%} of mu m g",
-                        worst <= CYLINDER_TOLERANCE, f"worst {worst:.1%}{over}"))
+                        bool(measured) and not missing and max(measured) <= CYLINDER_TOLERANCE,
+                        figure))
         boxes = heavy_boxes(force)
         errors = [b.get("mean_relative_error") for b in boxes]
         if boxes:
@@ -285,8 +290,10 @@ def force_markdown(force: Mapping[str, Any]) -> str:
     if cylinders:
         lines += ["| cylinder | seed | mass kg | measured N | mu m g N | error |",
                   "| --- | --- | --- | --- | --- | --- |"]
-        lines += [f"| {c['object']} | {c.get('seed', 0)} | {c['mass_kg']} | "
-                  f"{c['measured_n']:.3f} | {c['expected_n']:.3f} | {c['relative_error']:.1%} |"
+        lines += [f"| {c['object']} | {c.get('seed', 0)} | {c.get('mass_kg', '-')} | "
+                  + (f"{c['measured_n']:.3f} | {c['expected_n']:.3f} | "
+                     f"{c['relative_error']:.1%} |" if c.get("measured_n") is not None
+                     else f"not measured: {c.get('error')} | - | - |")
                   for c in cylinders]
     boxes = heavy_boxes(force)
     if boxes:
@@ -296,10 +303,10 @@ def force_markdown(force: Mapping[str, Any]) -> str:
                   "pushes, per seed (box frame y, m; the 5 kg mass at +0.12):", "",
                   "| y m | model N | " + " | ".join(f"seed {s} N" for s in seeds) + " |",
                   "| --- | --- | " + " | ".join("---" for _ in seeds) + " |"]
-        for i, b in enumerate(boxes[0]["bins"]):
+        for i, b in enumerate(max((box["bins"] for box in boxes), key=len)):
             cells = []
             for box in boxes:
-                mine = box["bins"][i]
+                mine = box["bins"][i] if i < len(box["bins"]) else {"rendered_n": None}
                 cells.append("-" if mine["rendered_n"] is None else
                              f"{mine['rendered_n']:.2f} ({mine['relative_error']:.0%})")
             lines.append(f"| {b['y_m']:+.2f} | {b['model_n']:.2f} | " + " | ".join(cells) + " |")
@@ -309,6 +316,8 @@ def force_markdown(force: Mapping[str, Any]) -> str:
             where = ", ".join(f"{p['y_m']:+.3f} ({p['measured_n']:.2f} / {p['model_n']:.2f})"
                               for p in box["pushes"])
             error = box.get("mean_relative_error")
+            if box.get("error"):
+                where = f"the check failed: {box['error']}"
             lines.append(f"| {box.get('seed', 0)} | {where} | "
                          f"{'-' if error is None else format(error, '.1%')} |")
     return "\n".join(lines)

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import shlex
 import sys
 import time
 from pathlib import Path
 
 from probefield.cli.errors import CliError
+
+log = logging.getLogger(__name__)
 
 DEFAULT_SCENES = "material-objects,laundry-pile,rigidity-mix"
 #: Training steps per budget second in a bench: what the default preset trains per second
@@ -164,8 +167,15 @@ def run(args: argparse.Namespace) -> int:
         force_seeds = list(range(args.seeds))
         print(f"force validation over seeds {', '.join(map(str, force_seeds))}: cylinders ...",
               flush=True)
-        force = {"cylinders": [{"seed": seed, **row} for seed in force_seeds
-                               for row in force_checks.cylinders(seed)], "heavy_box": []}
+        force = {"cylinders": [], "heavy_box": []}
+        for seed in force_seeds:
+            try:
+                force["cylinders"] += [{"seed": seed, **row}
+                                       for row in force_checks.cylinders(seed)]
+            except Exception as exc:  # a check that breaks is a result, not the bench's end
+                log.exception("force check: the cylinders of seed %d", seed)
+                force["cylinders"].append({"seed": seed, "object": "(all)", "error": repr(exc),
+                                           "measured_n": None, "relative_error": None})
         rate = {"training.steps_per_second": args.steps_per_second} if (
             args.steps_per_second > 0) else {}
         for seed in force_seeds:
@@ -176,8 +186,13 @@ def run(args: argparse.Namespace) -> int:
                 import shutil
 
                 shutil.rmtree(box_record)
-            force["heavy_box"].append({"seed": seed, **force_checks.heavy_box(
-                box_record, seed=seed, **rate)})
+            try:
+                force["heavy_box"].append({"seed": seed, **force_checks.heavy_box(
+                    box_record, seed=seed, **rate)})
+            except Exception as exc:
+                log.exception("force check: the heavy box of seed %d", seed)
+                force["heavy_box"].append({"seed": seed, "error": repr(exc), "bins": [],
+                                           "pushes": [], "mean_relative_error": None})
     demo_wall = _time_demo(out) if args.demo else None
     command = "probefield bench " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(
         sys.argv) > 1 and sys.argv[1] == "bench" else "probefield bench"

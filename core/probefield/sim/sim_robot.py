@@ -191,8 +191,10 @@ class SimRobot:
                 pairs.add(f"{model.body(model.geom_bodyid[robot]).name} - {what or 'world'}")
         return ", ".join(sorted(pairs)) or "no robot contact"
 
-    def solve_ik(self, pose: Pose, tool: str) -> NDArray | None:
-        seeds = [self.controller.q(self.data), self.world.home]
+    def solve_ik(self, pose: Pose, tool: str, near: NDArray | None = None) -> NDArray | None:
+        """A configuration with `tool` at `pose`, the one nearest `near` (default: the
+        current configuration) of those found."""
+        seeds = [self.controller.q(self.data) if near is None else near, self.world.home]
         seeds += [self.world.home + self.rng.normal(0, 0.4, len(self.world.home))
                   for _ in range(8)]
         args = (self.model, self.data, self.world.arm, self._body(tool), pose.position,
@@ -202,31 +204,48 @@ class SimRobot:
             q = solve_tool_ik(*args, posture=self.world.home, free_roll=True)
         return q
 
+    def _tool_rotation_at(self, q: NDArray, tool: str) -> NDArray:
+        scratch = mujoco.MjData(self.model)
+        scratch.qpos[:] = self.data.qpos
+        scratch.qpos[self.world.arm.qpos] = q
+        mujoco.mj_kinematics(self.model, scratch)
+        return scratch.xmat[self._body(tool)].reshape(3, 3).copy()
+
     def move_to(self, pose: Pose, *, tool: str) -> None:
         """Transfer the tool to `pose`: lift, travel above the target, descend.
 
         The robot's own motion generator, not a planner: near the table it goes up to
         `TRANSFER_HEIGHT_M` before travelling, so transfers between low poses do not drag
-        the tool through objects. The core's planner checks collisions above this.
+        the tool through objects. The core's planner checks collisions above this. The
+        goal is solved first, and the arm travels above it already in the goal's
+        configuration branch and orientation, so the descent is a short straight move: a
+        goal reachable only with the tool rolled about its axis would otherwise turn the
+        wrist on the way down and sweep the other tool tips through the table.
         """
         table = self.world.scene.table.height
         safe = table + TRANSFER_HEIGHT_M
         here = self.tool_pose(tool)
+        goal = self.solve_ik(pose, tool)
+        if goal is None:
+            raise MotionFailed(f"no IK solution for {tool} at {np.round(pose.position, 3)}",
+                               reason="no_ik")
         close = np.linalg.norm(here.position - pose.position) < 0.03
-        via: list[Pose] = []
+        via: list[tuple[Pose, NDArray | None]] = []
         if not close and min(here.position[2], pose.position[2]) < safe:
             if here.position[2] < safe:
-                via.append(Pose([*here.position[:2], safe], here.rotation))
+                via.append((Pose([*here.position[:2], safe], here.rotation), None))
             if pose.position[2] < safe:
-                via.append(Pose([*pose.position[:2], safe], pose.rotation))
-        for waypoint in [*via, pose]:
-            q = self.solve_ik(waypoint, tool)
+                above = Pose([*pose.position[:2], safe], self._tool_rotation_at(goal, tool))
+                via.append((above, goal))
+        for waypoint, near in via:
+            q = self.solve_ik(waypoint, tool, near=near)
             if q is None:
                 raise MotionFailed(
                     f"no IK solution for {tool} at {np.round(waypoint.position, 3)}",
                     reason="no_ik",
                 )
             self.move_joints(q)
+        self.move_joints(goal)
 
     def guarded_move(self, move: GuardedMove) -> MotionTrace:
         body = self._body(move.tool)
