@@ -188,3 +188,12 @@ def test_scenes_generate_writes_the_file_gen_names(run_cli, tmp_path):
     assert printed.code == 0 and printed.stdout == generate("stiction", 0)[0]
     bad = run_cli("scenes", "generate", "nosuch")
     assert bad.code == 2 and "rigidity" in bad.stderr
+
+
+def test_a_generated_scene_renders(run_cli, tmp_path):
+    out = tmp_path / "render"
+    result = run_cli("scenes", "render", "gen:material:3", "--out", str(out),
+                     env={"XDG_CACHE_HOME": str(tmp_path / "cache"), "MUJOCO_GL": "egl"},
+                     timeout=300)
+    assert result.code == 0, result.stderr
+    assert len(list(out.glob("*.png"))) >= 4  # the wrist camera and three views, at least

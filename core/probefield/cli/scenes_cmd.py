@@ -211,7 +211,8 @@ def _add_render(sub: argparse._SubParsersAction) -> None:
         "render", help="write RGB, depth and ground-truth images of the scene's views"
     )
     cmd.add_argument("scene", metavar="NAME|FILE")
-    cmd.add_argument("--out", type=Path, required=True, help="output directory")
+    cmd.add_argument("--out", type=Path, help="output directory (default: renders/SCENE, "
+                     "SCENE the scene's name)")
     cmd.add_argument("--seed", type=int, default=0)
     cmd.add_argument("--no-noise", action="store_true", help="render without sensor noise")
     cmd.set_defaults(handler=render_scene)
@@ -219,6 +220,8 @@ def _add_render(sub: argparse._SubParsersAction) -> None:
 
 def render_scene(args: argparse.Namespace) -> int:
     loaded = _load(args.scene)
+    if args.out is None:
+        args.out = Path("renders") / loaded.scene.name
     from probefield.sim.factory import make_sim_robot
     from probefield.sim.scene_builder import WRIST_CAMERA
     from probefield.sim.scene_images import write_view
