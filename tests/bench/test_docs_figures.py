@@ -25,7 +25,7 @@ def test_the_generated_sections_equal_bench_report_of_their_json(doc):
 def test_the_results_doc_quotes_the_committed_bench_with_its_force_checks():
     text = (DOCS / "results.md").read_text()
     quoted = {m["path"] for m in doc_sections.SECTION.finditer(text)}
-    assert "results/bench.json" in quoted
+    assert "results/results.json" in quoted
     kinds = {m["kind"] for m in doc_sections.SECTION.finditer(text)
-             if m["path"] == "results/bench.json"}
+             if m["path"] == "results/results.json"}
     assert {"run", "table", "force", "targets"} <= kinds

@@ -3,7 +3,7 @@
 A doc marks a section with an opening comment naming a bench's `results.json` (relative to
 the doc, like a Markdown link) and what to render from it, and a closing one:
 
-    <!-- generated: results/bench.json table -->
+    <!-- generated: results/results.json table -->
     ...whatever `probefield bench docs` last wrote...
     <!-- end generated -->
 
