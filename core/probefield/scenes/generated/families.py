@@ -10,7 +10,6 @@ like any hand-written one.
 
 from __future__ import annotations
 
-import io
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -120,10 +119,8 @@ def _pebble(draft: Draft, name: str) -> tuple[dict[str, Any], layout.Footprint, 
     points[:, 2] = np.maximum(points[:, 2], -0.5 * radii[2])  # the flat it rests on
     mesh = trimesh.convex.convex_hull(np.round(points, 5))
     file = f"{name}.obj"
-    buffer = io.StringIO()
-    buffer.write(trimesh.exchange.obj.export_obj(mesh, include_normals=False,
-                                                 include_texture=False, header=None))
-    draft.meshes[file] = buffer.getvalue().encode()
+    draft.meshes[file] = trimesh.exchange.obj.export_obj(
+        mesh, include_normals=False, include_texture=False, header=None).encode()
     extent = mesh.bounds[1] - mesh.bounds[0]
     centre = (mesh.bounds[0] + mesh.bounds[1]) / 2
     outline = layout.hull(mesh.vertices[:, :2] - centre[:2])
