@@ -179,8 +179,11 @@ def test_real_run_scans_and_pokes_twice_through_franky(tmp_path, capsys) -> None
             "interactions": 2,
             # the poke's own defaults (10 mm/s, stop at 15 N), as a first run on the arm
             "scan": {"views": 4, "geometry_s": 10.0},
-            "training": {"per_interaction_s": 1.0, "background": False}, "threads": 1,
-            "images": False,
+            # counted in optimiser steps: a busy CI machine fits the scan as well as an
+            # idle one (in seconds, CI once fitted too little geometry to find a target)
+            "training": {"per_interaction_s": 1.0, "background": False,
+                         "steps_per_second": 30.0},
+            "threads": 1, "images": False,
         })  # the 1 kHz simulator needs a core of its own (a real arm brings its own)
         started = time.perf_counter()
         assert main(["run", "--config", str(run), "--dry-run"]) == 0
