@@ -40,3 +40,24 @@ def test_a_scheduled_coverage_weight_falls_from_the_first_interaction_to_the_las
     assert scheduled_weight(0.5, 0.2, 29, 30) == pytest.approx(0.2)
     assert scheduled_weight(0.5, 0.2, 40, 30) == pytest.approx(0.2)  # resumed past the end
     assert 0.2 < scheduled_weight(0.5, 0.2, 10, 30) < 0.5
+
+
+def test_a_push_on_an_end_face_leaves_the_long_side_round_the_corner_unmeasured() -> None:
+    """A reading covers the surface it was taken on, not a face at right angles to it a
+    centimetre away: the stiction of pushing a box lengthwise says nothing about pushing
+    its side, so the side by that corner stays worth a push."""
+    import numpy as np
+
+    from probefield.maps.view_maps import coverage
+
+    # two surface points 1 cm from an end-face push: one on that face, one round the corner
+    points = np.array([[[0.48, -0.15, 0.05], [0.47, -0.145, 0.05]]])
+    normals = np.array([[[0.0, -1.0, 0.0], [-1.0, 0.0, 0.0]]])
+    measured = np.array([[0.48, -0.155, 0.05]])
+    measured_normal = np.array([[0.0, -1.0, 0.0]])
+    by_distance = coverage(points, measured, 0.05)
+    by_face = coverage(points, measured, 0.05, (measured_normal, normals, 45.0))
+    assert by_distance[0, 1] < 0.1  # distance alone: the side counts as measured
+    assert by_face[0, 0] == pytest.approx(by_distance[0, 0])  # the pushed face: as before
+    assert by_face[0, 1] == pytest.approx(1.0)  # round the corner: not measured
+    assert load_run_config(scene="tiny-test", modes=["push"]).selection.coverage_normal_deg == 45

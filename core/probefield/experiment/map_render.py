@@ -21,15 +21,19 @@ class MapRenderer:
         self.table_classes = table_classes
 
     def render(self, state: RunState, view: ScanView,
-               measured: dict[str, np.ndarray] | None = None) -> ViewMaps:
-        """`view`'s maps now (and, given `measured`, the selection's coverage terms)."""
+               measured: dict[str, np.ndarray] | None = None,
+               measured_normals: dict[str, np.ndarray] | None = None) -> ViewMaps:
+        """`view`'s maps now (and, given `measured` and their normals, the selection's
+        coverage terms)."""
         s = self.config.selection
         with self.trainer.lock:
             return render_view_maps(self.trainer.field, view, s.width, self.scene.table.height,
                                     self.table_classes, measured, s.coverage_m,
                                     self.categorical_coverage(state), table=state.table,
                                     refine_iterations=s.refine_iterations,
-                                    coverage_surfaces=s.coverage_surfaces)
+                                    coverage_surfaces=s.coverage_surfaces,
+                                    measured_normals=measured_normals,
+                                    coverage_normal_deg=s.coverage_normal_deg)
 
     def categorical_coverage(self, state: RunState) -> float:
         """The coverage weight for the next interaction (`categorical_coverage_end`)."""

@@ -94,6 +94,15 @@ class SelectionConfig(_Model):
     coverage_m: float = Field(0.05, gt=0.0, description="Continuous heads: the selection score "
                               "is at least 1 - exp(-(d / coverage_m)^2), d the distance to the "
                               "nearest measurement (beyond the paper).")
+    coverage_normal_deg: float | None = Field(45.0, gt=0.0, le=180.0, description=
+                                              "Continuous heads: a measurement covers only "
+                                              "surface turned less than this from its own "
+                                              "(a push on a box's end face does not cover "
+                                              "its long side round the corner); None: by "
+                                              "distance alone. On the heavy box, seeds 0-4: "
+                                              "seed 4 58.5 -> 41.4 % (its second push went "
+                                              "to the long side by that corner), seeds 0-3 "
+                                              "the same pushes.")
     categorical_coverage: float = Field(0.5, ge=0.0, le=1.0, description="Categorical heads: "
                                         "also rank by this weight times that coverage term, "
                                         "so objects far from every measurement get asked "

@@ -33,6 +33,15 @@ def measured_points(entries: Sequence[Interaction]) -> dict[str, np.ndarray]:
     return {head: np.asarray(points) for head, points in out.items()}
 
 
+def measured_normals(entries: Sequence[Interaction]) -> dict[str, np.ndarray]:
+    """Per head, the surface normals at `measured_points` (same order)."""
+    out: dict[str, list] = {}
+    for entry in entries:
+        if entry.success:
+            out.setdefault(entry.property, []).append(list(entry.normal))
+    return {head: np.asarray(normals) for head, normals in out.items()}
+
+
 class TargetChooser:
     """Renders the maps selection ranks and picks the next (view, pixel, pose)."""
 
@@ -45,7 +54,8 @@ class TargetChooser:
     def query_maps(self, state: RunState) -> list[ViewMaps]:
         """The query views as selection ranks them (coverage of the measurements included)."""
         measured = measured_points(state.entries)
-        return [self.renderer.render(state, v, measured) for v in state.query_views()]
+        normals = measured_normals(state.entries)
+        return [self.renderer.render(state, v, measured, normals) for v in state.query_views()]
 
     def actionable_doubt(self, mode: ActiveMode, maps: Sequence[ViewMaps],
                          any_left: bool = False) -> float:

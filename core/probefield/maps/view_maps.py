@@ -63,7 +63,9 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
                      categorical_coverage: float = 0.0,
                      table: TableModel | None = None,
                      refine_iterations: int = 0,
-                     coverage_surfaces: bool = False) -> ViewMaps:
+                     coverage_surfaces: bool = False,
+                     measured_normals: dict[str, NDArray] | None = None,
+                     coverage_normal_deg: float | None = None) -> ViewMaps:
     """Render `view` at about `width` px, guided by its measured depth.
 
     `refine_iterations` > 0 sharpens categorical maps at the breaks the view's capture
@@ -78,7 +80,10 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
     which a continuous head's score always includes and a categorical head's with the
     weight `categorical_coverage` (0: off, the paper's pure entropy). With
     `coverage_surfaces` a categorical head's coverage counts only on surfaces (bounded by
-    the capture's depth steps) that hold no measurement yet (`read_regions`).
+    the capture's depth steps) that hold no measurement yet (`read_regions`). With
+    `coverage_normal_deg` and `measured_normals` (per head, the surface normal at each
+    measured point), a continuous head's measurement covers only surface turned less than
+    that angle from its own (`coverage`).
     """
     intr = view.small_intrinsics(width)
     height_px, width_px = view.small_shape(width)
@@ -102,7 +107,11 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
                                     off, breaks, iterations, depth)
         weight = 1.0 if spec.kind == "continuous" else categorical_coverage
         if measured is not None and weight > 0:
-            far = weight * coverage(surface.points, measured.get(name), coverage_m)
+            facing = None
+            if spec.kind == "continuous" and coverage_normal_deg is not None:
+                facing = ((measured_normals or {}).get(name), surface.normals,
+                          coverage_normal_deg)
+            far = weight * coverage(surface.points, measured.get(name), coverage_m, facing)
             if coverage_surfaces and spec.kind == "categorical":
                 # the table model's mask is the capture's; the rendered plane changes per render
                 far = far * unread_surfaces(view, width, measured.get(name),
@@ -129,18 +138,30 @@ def scheduled_weight(start: float, end: float | None, done: int, total: int) -> 
     return start + (end - start) * min(done / max(total - 1, 1), 1.0)
 
 
-def coverage(points: NDArray, measured: NDArray | None, scale_m: float) -> NDArray:
+def coverage(points: NDArray, measured: NDArray | None, scale_m: float,
+             facing: tuple[NDArray | None, NDArray, float] | None = None) -> NDArray:
     """1 - exp(-(d / scale)^2), d the distance of each point to the nearest measurement.
 
     A continuous head's ensemble shares the trunk, so its members agree again a short way
     from any label and its spread says little about where nothing was measured; like a
     Gaussian process's variance, this term grows away from the measurements, so the next
     push goes where the map is interpolating furthest (beyond the paper).
+
+    `facing` = (measured normals (N, 3), the points' normals (H, W, 3), angle in degrees):
+    a measurement then covers only points whose surface is turned less than the angle from
+    the measured one. A push on a box's end face reads the stiction of a push along the
+    box, which says nothing about pushing its long side a few centimetres away round the
+    corner; without this, the side near that corner counted as measured and was not pushed.
     """
     if measured is None or len(measured) == 0:
         return np.ones(points.shape[:2])
     flat = points.reshape(-1, 3)
-    d2 = ((flat[:, None, :] - np.asarray(measured, float)[None]) ** 2).sum(-1).min(1)
+    d2 = ((flat[:, None, :] - np.asarray(measured, float)[None]) ** 2).sum(-1)
+    if facing is not None and facing[0] is not None:
+        measured_normals, normals, angle_deg = facing
+        cosine = normals.reshape(-1, 3) @ np.asarray(measured_normals, float).T
+        d2 = np.where(cosine >= np.cos(np.radians(angle_deg)), d2, np.inf)
+    d2 = d2.min(1)
     return (1.0 - np.exp(-d2 / scale_m**2)).reshape(points.shape[:2])
 
 
