@@ -16,7 +16,7 @@ from probefield_sdk.naming import MODE_ID_MAX_LENGTH, MODE_ID_PATTERN
 
 #: The SDK api version this package implements, "MAJOR.MINOR". A host accepts manifests of
 #: the same major version whose minor version is not newer than the one it was built with.
-API_VERSION = "1.3"
+API_VERSION = "1.4"
 
 #: Seconds the host waits for one sensor read unless a manifest sets `sensor_timeout_s`. The
 #: built-in sensors answer in milliseconds; a real spectrometer at its longest integration
@@ -160,6 +160,13 @@ class ModeManifest(_Strict):
         default=None,
         description="Reference to a pydantic model of the mode's tunables (limits, thresholds); "
         "its defaults apply unless a run config overrides them.",
+    )
+    reading_plot: tuple[str, str] | None = Field(
+        default=None,
+        description="The (x, y) channels of a reading's trace that show a person what was "
+        "measured, e.g. ('displacement', 'force') for a poke; the viewer and the report "
+        "plot them. None: the first 1-D channel against 'time' if the trace has one, else "
+        "against its sample index (api 1.4).",
     )
 
     @field_validator("sensor", "primitive")

@@ -108,7 +108,7 @@ def _poke_manifest(**changes: object) -> ModeManifest:
 
 
 def test_the_sensor_timeout_is_a_manifest_field_of_api_1_3_with_a_default():
-    assert API_VERSION == "1.3"
+    assert tuple(map(int, API_VERSION.split("."))) >= (1, 3)
     assert _poke_manifest().sensor_timeout_s == DEFAULT_SENSOR_TIMEOUT_S == 10.0
     assert _poke_manifest(sensor_timeout_s=0.5).sensor_timeout_s == 0.5
     for bad in (0, -1, 601):

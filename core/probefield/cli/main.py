@@ -23,12 +23,13 @@ from probefield.cli import (
     report_cmd,
     run_cmd,
     scenes_cmd,
+    view_cmd,
 )
 from probefield.cli.errors import CliError
 from probefield.plugin_host.preferences import PreferencesError
 
 COMMANDS = (run_cmd, report_cmd, record_cmd, bench_cmd, modes_cmd, plugins_cmd, new_mode_cmd,
-            scenes_cmd, config_cmd)
+            scenes_cmd, config_cmd, view_cmd)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -63,6 +63,14 @@ def add_parser(commands: argparse._SubParsersAction) -> None:
                    metavar="KEY=VALUE", help="any run-config field, dotted, with a YAML value "
                    "(repeatable; after --config and the options above), e.g. "
                    "--set selection.views=all --set training.per_interaction_s=1.5")
+    p.add_argument("--viewer", action="store_true",
+                   help="serve a live 3D view of the run in the browser (needs the viewer "
+                        "extra: pip install -e '.[viewer]'; docs/viewer.md)")
+    p.add_argument("--port", type=int, default=8080, metavar="P",
+                   help="the viewer's port (default 8080; the next free one if taken)")
+    p.add_argument("--viewer-host", dest="viewer_host", default="127.0.0.1", metavar="HOST",
+                   help="address the viewer listens on (default 127.0.0.1; 0.0.0.0 to be "
+                        "reached from other machines)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress output")
     p.set_defaults(handler=run)
 
@@ -102,6 +110,13 @@ def run(args: argparse.Namespace) -> int:
 
     if args.dry_run:
         return dry_run(args)
+    if args.viewer:  # before the record exists: a missing extra leaves nothing behind
+        from probefield.viewer.viser_scene import require_viser
+
+        try:
+            require_viser()
+        except RuntimeError as exc:
+            raise CliError(f"--viewer: {exc}") from None
     try:
         session = RunSession.prepare(
             config_file=args.config, overrides=_overrides(args), out=args.out,
@@ -109,13 +124,17 @@ def run(args: argparse.Namespace) -> int:
     except (ConfigError, RecordError, SessionError) as exc:
         raise CliError(str(exc)) from None
     progress = Progress(session.config.interactions, quiet=args.quiet)
+    observers = [_live_viewer(session.config, args)] if args.viewer else []
     if not args.quiet:
         print(f"probefield run: {session.describe()}")
         print(f"record: {session.record.root}")
+        if observers:
+            print(f"viewer: http://{args.viewer_host}:{observers[0].port}  (closes when "
+                  f"the run ends; replay with probefield view {session.record.root})")
     confirm = None if args.yes or not session.confirms_first_motion else ask_before_moving
     try:
         metrics = session.run(on_event=progress.event, on_phase=progress.phase,
-                              confirm=confirm)
+                              confirm=confirm, observers=observers)
     except RunDeclined as exc:
         raise CliError(str(exc), code=1) from None
     except RunStopped as exc:
@@ -140,6 +159,23 @@ def run(args: argparse.Namespace) -> int:
               "stopped where it was. Free it (or clear what blocks it), then continue with "
               f"'probefield run --resume {session.record.root}'", file=sys.stderr)
     return 1 if metrics["status"] in ("aborted", "mode_failing", "stuck") else 0
+
+
+def _live_viewer(config: Any, args: argparse.Namespace) -> Any:
+    """The live viewer of `--viewer`, serving before the run starts; a clear error when
+    viser is missing (the record, already created, stays empty and can be removed)."""
+    try:
+        from probefield.viewer.live_viewer import LiveViewer
+        from probefield.viewer.viser_scene import ViewerUnavailable
+
+        return LiveViewer(config, port=args.port, host=args.viewer_host)
+    except ImportError as exc:
+        raise CliError(f"--viewer: {exc}") from None
+    except ViewerUnavailable as exc:
+        raise CliError(f"--viewer: {exc}") from None
+    except OSError as exc:
+        raise CliError(f"--viewer: cannot serve on {args.viewer_host}:{args.port} ({exc}); "
+                       f"choose another --port") from None
 
 
 def dry_run(args: argparse.Namespace) -> int:

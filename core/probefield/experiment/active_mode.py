@@ -56,7 +56,11 @@ class ActiveMode:
 
 
 def head_spec(parts: ModeParts) -> HeadSpec:
-    m = parts.manifest
+    return manifest_head(parts.manifest)
+
+
+def manifest_head(m: Any) -> HeadSpec:
+    """The field head a mode's manifest declares (its property and label space)."""
     space = m.label_space
     if isinstance(space, CategoricalLabels):
         return HeadSpec(m.property, "categorical", tuple(space.classes))

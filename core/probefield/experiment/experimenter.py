@@ -38,6 +38,7 @@ from probefield.experiment.map_render import MapRenderer
 from probefield.experiment.run_bookkeeping import RunBook
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.run_state import RunState
+from probefield.experiment.run_watch import RunWatch
 from probefield.experiment.scan import planning_models
 from probefield.experiment.scene_changes import REFIT_S, SceneUpdate
 from probefield.experiment.survey import Survey
@@ -52,6 +53,7 @@ from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import NO_CLEAR_PATH
 from probefield.motion.transfer_check import TransferCheck
 from probefield.record.interaction import Interaction, RecordedLabel
+from probefield.record.run_observer import RunObserver
 from probefield.record.run_record import RunRecord
 from probefield.robot.backend import RobotBackend, contact_monitor_of, simulator_of
 from probefield.scenes.schema import Scene
@@ -93,15 +95,20 @@ class Experimenter:
     def __init__(self, config: RunConfig, record: RunRecord, backend: RobotBackend,
                  scene: Scene, *, registry: Any,
                  on_event: Callable[[InteractionEvent], None] | None = None,
-                 on_phase: Callable[[str], None] | None = None, sink: Any = None,
+                 on_phase: Callable[[str], None] | None = None,
+                 observer: RunObserver | None = None,
                  parts: Mapping[str, ModeParts] | None = None) -> None:
         """`parts`: the modes' parts already built (the session builds them to check the
         run before it records anything), by mode id; the rest are built here."""
         _check_base_frame(scene)
         self.config, self.record, self.backend, self.scene = config, record, backend, scene
         self.on_event = on_event or (lambda event: None)
-        self.sink = sink
-        phase = on_phase or (lambda text: None)
+        self.observer = observer or RunObserver()
+        print_phase = on_phase or (lambda text: None)
+
+        def phase(text: str) -> None:
+            print_phase(text)
+            self.observer.phase(text, len(self.state.entries) + 1)
         built = parts or {}
         self.modes = [activate(mode_id, config, registry, backend, scene, built.get(mode_id))
                       for mode_id in config.modes]
@@ -131,6 +138,7 @@ class Experimenter:
                                      np.random.default_rng(config.seed))
         self.scene_update = SceneUpdate(config, self.robot, self.trainer, world, self.modes,
                                         self.survey, disturbance, phase)
+        self.watch = RunWatch(config, scene, record, self.trainer, self.robot, self.observer)
         self.book = RunBook(config, record, scene, self.trainer, self.modes, renderer,
                             simulator, TransferSafetyLog(contact_monitor_of(backend),
                                                          self.robot))
@@ -148,6 +156,7 @@ class Experimenter:
             self.survey.scan_and_fit(state, REFIT_S if resume and loaded_weights else None)
             if state.entries:
                 self.scene_update.replay(state)
+            self.watch.scanned(state, len(state.entries))
             if not state.curve:
                 state.curve.append(self.book.curve_point(state, 0)[0])
             self.book.write_metrics(state)
@@ -170,6 +179,7 @@ class Experimenter:
             raise
         finally:
             self.trainer.stop_background()
+            self.observer.phase(state.status, len(state.entries))
         self.book.finish(state, self.chooser.query_maps,
                          lambda s: self.survey.extract_mesh(s, above_table=False))
         return self.book.metrics(state)
@@ -184,6 +194,7 @@ class Experimenter:
             mode = self.modes[index % len(self.modes)]
             _step(index + 1, "selecting")
             selecting = time.perf_counter()
+            self.observer.phase("select", index + 1)
             with state.timed("select"):
                 maps = self.chooser.query_maps(state)
                 if c.selection.confident_below is not None:
@@ -201,6 +212,7 @@ class Experimenter:
                             mode.queries[maps[0].view.keyframe].summary())
                 state.status = "no_target"
                 return
+            self.watch.selected(mode, selection, maps[selection.view], index + 1)
             entry = self._interact(index, mode, selection, maps,
                                    time.perf_counter() - selecting)
             if state.status != "running":
@@ -228,6 +240,7 @@ class Experimenter:
         target = InteractionTarget(selection.point, selection.normal, selection.pixel,
                                    view.keyframe)
         _step(index + 1, "acting")
+        self.observer.phase("act", index + 1)
         outcome = act(mode, self.robot, target, self.budget)
         _step(index + 1, "returning")
         timings = {"select_s": select_s, "act_s": outcome.act_s}
@@ -244,6 +257,7 @@ class Experimenter:
             entry.disturbance = self.scene_update.look_again(state, mode, entry)
         timings["return_s"] += time.perf_counter() - t0
         _step(index + 1, "training")
+        self.observer.phase("train", index + 1)
         timings["train_s"] += self.budget.train(train_s / 2 if changes else train_s)
         if state.mesh_stale:
             with state.timed("mesh"):
@@ -254,8 +268,8 @@ class Experimenter:
         point = self._record(entry, outcome, timings, mode, view_maps, selection)
         timings["record_s"] = time.perf_counter() - t0
         state.phase_s["record"] += timings["record_s"]
-        if self.sink is not None:
-            self.sink.log_interaction(entry, view_maps, mode.head.name)
+        self.observer.interaction(entry, view_maps, mode.head.name, self.record.root)
+        self.watch.mapped(self.state, entry.index)
         self._report(entry, outcome, point, view_maps, mode, timings)
         return entry
 
@@ -309,7 +323,7 @@ class Experimenter:
             index=index + 1, mode=mode.id, property=mode.head.name, view=selection.view,
             keyframe=view.keyframe, pixel=selection.pixel, pixel_native=native,
             point=selection.point, normal=selection.normal, surface_point=surface,
-            score=selection.score, candidates=selection.candidates,
+            joints=selection.q, score=selection.score, candidates=selection.candidates,
             rejected=selection.rejected, success=failure is None,
             reason=reason, message=message, traceback=outcome.traceback,
             label=None if label is None or failure is not None else RecordedLabel(

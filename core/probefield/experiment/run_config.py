@@ -178,6 +178,9 @@ class RunConfig(_Model):
     device: str = Field("cpu", description="Torch device of the field: cpu, cuda, cuda:N.")
     threads: int | None = Field(None, ge=1, description="Torch CPU threads; None: torch's.")
     images: bool = Field(True, description="Write the per-interaction PNGs.")
+    snapshots: bool = Field(True, description="Keep the field's weights after the scan and "
+                            "after each interaction (`snapshots/`, about 0.1 MB each), so "
+                            "`probefield view` can replay the map as it grew.")
     rerun: bool = Field(False, description="Also log the live run to a rerun recording "
                         "(`rerun.rrd` in the record; needs the rerun-sdk extra).")
     heldout: bool = Field(True, description="In simulation, also score the map from the "

@@ -18,7 +18,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import logging
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -38,6 +38,7 @@ from probefield.experiment.run_config import (
     load_run_config,
 )
 from probefield.experiment.scan_plan import MotionPlan, plan_scan
+from probefield.record.run_observer import Observers, RunObserver
 from probefield.record.run_record import STORAGE_ERRNOS, RunRecord, atomic_write
 from probefield.robot.backend import RobotUnavailable
 from probefield.scenes.loading import LoadedScene
@@ -134,10 +135,12 @@ class RunSession:
 
     def run(self, on_event: Callable[[InteractionEvent], None] | None = None,
             on_phase: Callable[[str], None] | None = None,
-            confirm: Callable[[MotionPlan], bool] | None = None) -> dict[str, Any]:
+            confirm: Callable[[MotionPlan], bool] | None = None,
+            observers: Sequence[RunObserver] = ()) -> dict[str, Any]:
         """Run the loop. Where the robot confirms its first motion (the real arm),
         `confirm` (the CLI's prompt; None: --yes) is shown the planned scan and must
-        return True before anything moves.
+        return True before anything moves. `observers` (the live viewer) watch it; each
+        is closed when the run ends.
 
         Raises SessionError before anything moves, RunDeclined when `confirm` says no,
         RunStopped when the robot goes away mid-run (the record then says `robot_lost`).
@@ -148,7 +151,7 @@ class RunSession:
         torch_threads(c)
         loaded, registry = self._inputs()
         backend = self._backend(loaded, registry)
-        sink = None
+        watching = list(observers)
         try:
             if c.robot.confirm_first_motion and confirm is not None:
                 plan = plan_scan(c, loaded.scene, backend)
@@ -159,13 +162,16 @@ class RunSession:
                 from probefield.record.rerun_sink import RerunSink, RerunUnavailable
 
                 try:
-                    sink = RerunSink(self.record.root / "rerun.rrd", loaded.scene.name)
+                    watching.append(RerunSink(self.record.root / "rerun.rrd",
+                                              loaded.scene.name))
                 except RerunUnavailable as exc:
                     raise SessionError(str(exc)) from None
             try:
                 experimenter = Experimenter(c, self.record, backend, loaded.scene,
                                             registry=registry, on_event=on_event,
-                                            on_phase=on_phase, sink=sink, parts=self._parts)
+                                            on_phase=on_phase,
+                                            observer=Observers(watching) if watching else None,
+                                            parts=self._parts)
             except (RunRefused, RunConfigError, ModeSettingsError) as exc:
                 raise SessionError(str(exc)) from None
             try:
@@ -192,6 +198,7 @@ class RunSession:
                                  "finished interaction: continue with 'probefield run "
                                  f"--resume {self.record.root}' once it can be written") from None
         finally:
+            Observers(watching).close()
             backend.close()
 
     def dry_run(self) -> MotionPlan:

@@ -111,7 +111,7 @@ def extract_mesh(
     return mesh
 
 
-def _ramp(values: NDArray) -> NDArray[np.uint8]:
+def ramp_colours(values: NDArray) -> NDArray[np.uint8]:
     """Viridis-like colours for values in [0, 1] (clipped)."""
     stops = np.linspace(0.0, 1.0, len(_RAMP))
     t = np.clip(values, 0.0, 1.0)
@@ -141,7 +141,8 @@ def colour_mesh(mesh: trimesh.Trimesh, field: nn.Module, head: str | None = None
         if spec.kind == "categorical":
             rgb = PALETTE[raw.argmax(-1).cpu().numpy() % len(PALETTE)]
         else:
-            rgb = _ramp(raw.mean(-1).cpu().numpy())  # continuous heads output normalised values
+            # continuous heads output normalised values
+            rgb = ramp_colours(raw.mean(-1).cpu().numpy())
     out = mesh.copy()
     alpha = np.full((len(rgb), 1), 255, dtype=np.uint8)
     out.visual = trimesh.visual.ColorVisuals(out, vertex_colors=np.hstack([rgb, alpha]))

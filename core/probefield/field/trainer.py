@@ -282,6 +282,13 @@ class FieldTrainer:
         kf.label_cache = (len(kf.labels), out)
         return out
 
+    def weights_copy(self) -> dict[str, Tensor]:
+        """The field's weights, detached and on the CPU: a snapshot for the record, or for
+        a viewer to mesh on its own thread without holding the lock while it does."""
+        with self.lock:
+            return {k: v.detach().to("cpu", copy=True)
+                    for k, v in self.field.state_dict().items()}
+
     def step(self) -> dict[str, float]:
         """One optimisation step over a window of keyframes; returns its losses."""
         with self.lock:

@@ -80,6 +80,9 @@ class Interaction(BaseModel):
     surface_point: Vec3 | None = Field(None, description="The capture's measured surface at "
                                        "the pixel (m, world): where a re-scan, a scene change "
                                        "or --resume puts the reading back.")
+    joints: list[float] | None = Field(None, description="The arm's joints (rad) at the "
+                                       "approach pose it acted from; what `probefield view` "
+                                       "poses the arm at (None in records before it).")
     score: float | None = Field(None, description="The strategy's score of the pixel.")
     candidates: int = Field(0, description="Feasible candidate pixels.")
     rejected: dict[str, int] = Field(default_factory=dict, description="Pixels refused, per "
@@ -114,6 +117,11 @@ class Interaction(BaseModel):
     @classmethod
     def _vector(cls, value: Any) -> Any:
         return None if value is None else tuple(float(v) for v in np.asarray(value).ravel())
+
+    @field_validator("joints", mode="before")
+    @classmethod
+    def _joints(cls, value: Any) -> Any:
+        return None if value is None else [float(v) for v in np.asarray(value).ravel()]
 
     def reading_point(self) -> NDArray[np.float64]:
         """Where the reading was taken, to put it back on new keyframes: the surface the

@@ -13,13 +13,14 @@ import numpy as np
 
 from probefield.record import images
 from probefield.record.interaction import Interaction
+from probefield.record.run_observer import RunObserver
 
 
 class RerunUnavailable(RuntimeError):
     """`--rerun` was asked for without the rerun-sdk package."""
 
 
-class RerunSink:
+class RerunSink(RunObserver):
     def __init__(self, path: Path, name: str) -> None:
         try:
             import rerun as rr
@@ -31,7 +32,8 @@ class RerunSink:
         self.stream.save(str(path))
         self.points: list[list[float]] = []
 
-    def log_interaction(self, entry: Interaction, maps: Any, head: str) -> None:
+    def interaction(self, entry: Interaction, maps: Any, head: str,
+                    record_root: Any = None) -> None:
         rr, s = self.rr, self.stream
         s.set_time("interaction", sequence=entry.index)
         s.log("view/rgb", rr.Image(np.ascontiguousarray(maps.rgb)))

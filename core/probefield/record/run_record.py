@@ -33,6 +33,9 @@ METRICS = "metrics.json"
 CHECKPOINT = "checkpoint.pt"
 IMAGES = "images"
 TRACES = "traces"
+#: The field's weights after each interaction (no optimiser state): what `probefield view`
+#: replays. About 0.1 MB each at the default preset.
+SNAPSHOTS = "snapshots"
 
 
 #: Free space a record needs before a run starts: the checkpoint (written beside the old
@@ -269,3 +272,28 @@ class RunRecord:
         if not path.exists():
             return None
         return torch.load(path, map_location="cpu", weights_only=False)
+
+    def save_snapshot(self, index: int, field_state: dict[str, Any]) -> str:
+        """The field's weights after interaction `index` (0: after the scan); its path in
+        the record."""
+        import torch
+
+        buffer = io.BytesIO()
+        torch.save(field_state, buffer)
+        relative = f"{SNAPSHOTS}/{index:04d}.pt"
+        atomic_write(self.root / relative, buffer.getvalue())
+        return relative
+
+    def snapshots(self) -> list[int]:
+        """The interaction indices with a saved snapshot, in order (empty for a record
+        from before snapshots, or one run with `snapshots: false`)."""
+        folder = self.root / SNAPSHOTS
+        if not folder.is_dir():
+            return []
+        return sorted(int(p.stem) for p in folder.glob("*.pt") if p.stem.isdigit())
+
+    def load_snapshot(self, index: int) -> dict[str, Any]:
+        import torch
+
+        return torch.load(self.root / SNAPSHOTS / f"{index:04d}.pt", map_location="cpu",
+                          weights_only=True)

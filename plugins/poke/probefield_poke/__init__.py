@@ -34,6 +34,7 @@ POKE_MANIFEST = ModeManifest(
     loss="cross_entropy",
     needs=["wrench"],
     settings="probefield_poke.settings:PokeSettings",
+    reading_plot=("displacement", "force"),
     **POKE_PARTS,
 )
 

@@ -30,6 +30,7 @@ PUSH_MANIFEST = ModeManifest(
     feasibility="probefield_push.feasibility:SideFaceRule",
     converter="probefield_push.converter:StictionConverter",
     settings="probefield_push.settings:PushSettings",
+    reading_plot=("time", "force"),
 )
 
 

@@ -35,6 +35,7 @@ MANIFEST = ModeManifest(
     feasibility="probefield_spectro.feasibility:FacingFlatSurface",
     converter="probefield_spectro.converter:MaterialConverter",
     settings="probefield_spectro.settings:SpectroSettings",
+    reading_plot=("wavelength_nm", "counts"),
 )
 
 
