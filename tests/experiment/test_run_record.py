@@ -98,6 +98,9 @@ def test_report_is_one_self_contained_html_page(small_record, tmp_path):
     assert page.count("<img src='data:image/png;base64,") >= 6  # curves, montage, 4 strips
     assert "rigidity.miou" in page
     assert "src='http" not in page and "href=" not in page  # nothing to fetch
+    # each poke's reading, drawn from its trace as the viewer draws it
+    assert page.count("<svg") == 4 and page.count("<polyline") >= 4
+    assert page.count("force (N) against displacement (m)") == 4
 
 
 def test_rerun_logs_the_live_run_when_asked(tmp_path):

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from probefield.record.reading_plots import plot_svg, reading_plot
 from probefield.record.run_record import RunRecord
 from probefield.viewer.arm_shapes import ArmShapes
 from probefield.viewer.map_layers import map_layers
-from probefield.viewer.readings import plot_svg, reading_plot
 from probefield.viewer.record_field import ReplayError, open_record_field
 
 
@@ -75,3 +75,29 @@ def test_the_arm_is_drawn_from_the_urdfs_capsules_at_its_joints() -> None:
 def test_a_folder_that_is_not_a_record_is_refused_by_name(tmp_path: Path) -> None:
     with pytest.raises(ReplayError, match=r"config\.yaml"):
         open_record_field(tmp_path)
+
+
+def test_a_record_from_before_snapshots_replays_its_final_map_and_says_so(
+        viewer_record: Path, tmp_path: Path) -> None:
+    """No snapshots/, no views.json, no joints in its interactions: what records written
+    before the viewer hold."""
+    import shutil
+
+    pytest.importorskip("viser")
+    from probefield.viewer.replay import Replay
+
+    old = tmp_path / "old"
+    shutil.copytree(viewer_record, old, ignore=shutil.ignore_patterns("snapshots",
+                                                                       "views.json"))
+    lines = [json.loads(line) for line in (old / "interactions.jsonl").read_text().splitlines()]
+    (old / "interactions.jsonl").write_text("".join(
+        json.dumps({k: v for k, v in line.items() if k != "joints"}) + "\n" for line in lines))
+    replay = Replay(old, port=0)
+    try:
+        assert replay.snapshots == [] and replay.slider is None
+        assert "no snapshots" in replay.scene.map_note.content
+        assert "final map (after 2 interactions)" in replay.scene.map_note.content
+        assert replay.scene.sent["/map"] == 1 and replay.scene.sent["/interactions"] == 2
+        assert replay.scene.sent["/arm"] == 0  # no joints recorded: no arm to pose
+    finally:
+        replay.close()

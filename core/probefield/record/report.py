@@ -4,7 +4,8 @@ Everything is embedded (PNG as base64 data URIs), so the page can be mailed or a
 alone. The metric curves are drawn with matplotlib from `metrics.json`; the table lists
 every interaction from `interactions.jsonl` with its label or failure reason, its
 confidence and the converter's `detail` (what it measured on the way: a fitted slope, a
-peak force), which is what a person checks a surprising label against.
+peak force), which is what a person checks a surprising label against. Each interaction's
+reading is drawn as an inline SVG from its trace, the same plot the viewer shows.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from probefield.record.interaction import Interaction
+from probefield.record.reading_plots import declared_plot, plot_svg, reading_plot
 from probefield.record.run_record import IMAGES, RecordError, RunRecord, atomic_write
 
 CURVE_KEYS = ("miou", "false_confidence", "l1", "relative_error")
@@ -138,13 +140,21 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
                      f"<td>{list(e.pixel)}</td><td>{point}</td><td>{result}</td>"
                      f"<td>{confidence}</td><td class='detail'>{detail}</td><td>{after}</td>"
                      "</tr>")
-    parts.append("</table><h2>Each interaction</h2>")
+    parts.append("</table><h2>Each interaction</h2><p>Each reading as the mode plots it "
+                 "(the viewer's plot), and the map after it: camera image, uncertainty, "
+                 "prediction, truth where the simulator knows it; legends beneath.</p>")
+    plots = {mode: declared_plot(mode) for mode in {e.mode for e in entries}}
     for e in entries:
         image = record.root / IMAGES / f"{e.index:04d}.png"
+        plot = reading_plot(e, record.root, plots[e.mode])
+        parts.append(f"<div class='interaction' id='interaction-{e.index}'>"
+                     f"<p><b>#{e.index} {html.escape(e.mode)}</b>: "
+                     f"{html.escape(label_caption(e))}</p>")
+        if plot is not None:
+            parts.append(plot_svg(plot))
         if image.exists():
-            parts.append(f"<p>#{e.index} {html.escape(e.mode)}: "
-                         f"{html.escape(label_caption(e))}</p>"
-                         f"<img src='{_data_uri(image.read_bytes())}'>")
+            parts.append(f"<img src='{_data_uri(image.read_bytes())}'>")
+        parts.append("</div>")
     parts.append("</body></html>")
     path = Path(out) if out is not None else record.root / "report.html"
     atomic_write(path, "\n".join(parts).encode())

@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 
 from probefield.experiment.run_config import RunConfig
+from probefield.record.reading_plots import reading_plot
 from probefield.record.run_observer import RunObserver
 from probefield.viewer.map_layers import map_layers
-from probefield.viewer.readings import reading_plot
 from probefield.viewer.record_field import empty_field, reading_plots
 from probefield.viewer.viser_scene import Marker, ViewerScene, marker_colour, marker_text
 

@@ -18,6 +18,7 @@ from probefield.experiment.run_config import RunConfig, load_run_config
 from probefield.field.config import preset
 from probefield.field.network import PropertyField
 from probefield.plugin_host import shared_registry
+from probefield.record.reading_plots import declared_plot
 from probefield.record.run_record import RunRecord
 from probefield_sdk.registry import UnknownMode
 
@@ -96,14 +97,7 @@ def empty_field(config: RunConfig) -> PropertyField:
 
 def reading_plots(config: RunConfig) -> dict[str, tuple[str, str] | None]:
     """Each mode's `reading_plot`, by mode id (None where not declared or not installed)."""
-    registry = shared_registry()
-    out: dict[str, tuple[str, str] | None] = {}
-    for mode in config.modes:
-        try:
-            out[mode] = registry.get(mode).manifest.reading_plot
-        except UnknownMode:
-            out[mode] = None
-    return out
+    return {mode: declared_plot(mode) for mode in config.modes}
 
 
 def _surface_box(record: RunRecord, config: RunConfig) -> tuple[np.ndarray, np.ndarray]:

@@ -19,9 +19,9 @@ import trimesh
 from numpy.typing import NDArray
 
 from probefield.field.geometry import PALETTE, ramp_colours
+from probefield.record.reading_plots import ReadingPlot
 from probefield.viewer.arm_shapes import ArmShapes
 from probefield.viewer.map_layers import MapLayers
-from probefield.viewer.readings import ReadingPlot
 
 log = logging.getLogger(__name__)
 

@@ -37,6 +37,17 @@ class ReadingPlot:
         return f"{self.y_name} ({self.y_unit}) against {self.x_name} ({self.x_unit})"
 
 
+def declared_plot(mode_id: str) -> tuple[str, str] | None:
+    """The installed mode's `reading_plot` (None: not declared, or not installed here)."""
+    from probefield.plugin_host import shared_registry
+    from probefield_sdk.registry import UnknownMode
+
+    try:
+        return shared_registry().get(mode_id).manifest.reading_plot
+    except UnknownMode:
+        return None
+
+
 def _unit(entry: Any, channel: str) -> str:
     summary = (entry.reading or {}).get(channel)
     return str(summary.get("unit", "")) if isinstance(summary, dict) else ""
