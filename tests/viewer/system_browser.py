@@ -22,7 +22,7 @@ def browser():
 
     options = webdriver.ChromeOptions()
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage",
-                "--window-size=1280,800", "--use-angle=swiftshader",
+                "--window-size=1400,1000", "--use-angle=swiftshader",
                 "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"):
         options.add_argument(arg)
     options.binary_location = CHROMIUM

@@ -118,8 +118,9 @@ class ViewerScene:
         self.colouring = gui.add_dropdown("colour by", ["rgb"], initial_value="rgb")
         self.legend = gui.add_markdown("")
         self.map_note = gui.add_markdown("")
-        self.target_info = gui.add_markdown("")
         self.selected = gui.add_markdown("click an interaction's marker to see its reading")
+        self._plot_order = self.selected.order + 0.5  # the reading's plot, right below
+        self.target_info = gui.add_markdown("")
         self._plot: Any = None
         self.colouring.on_update(lambda _: self._draw_mesh())
         self._add_floor()
@@ -250,7 +251,8 @@ class ViewerScene:
                        for k in range(len(plot.ys))]
             self._plot = self.server.gui.add_uplot(
                 data=(plot.x, *plot.ys), series=tuple(series), title=plot.title,
-                aspect=1.6)
+                scales={"x": uplot.Scale(time=False, auto=True)},  # not a calendar
+                aspect=1.6, order=self._plot_order)
         self.sent["/selected"] += 1
 
     def set_status(self, text: str) -> None:
