@@ -31,6 +31,7 @@ class Legend:
     minimum: float | None = None
     maximum: float | None = None
     unit: str = ""
+    note: str = ""
 
     def markdown(self) -> str:
         """The legend as the viewer's side panel prints it."""
@@ -39,8 +40,9 @@ class Legend:
                                for name, c in self.classes)
         if self.minimum is None:
             return ""
-        return (f"dark purple {self.minimum:g} {self.unit} -> yellow "
-                f"{self.maximum:g} {self.unit}")
+        ramp = (f"dark purple {self.minimum:g} {self.unit} -> yellow "
+                f"{self.maximum:g} {self.unit}").replace("  ", " ").strip()
+        return f"{ramp}  \n{self.note}" if self.note else ramp
 
 
 @dataclass
@@ -92,6 +94,8 @@ def map_layers(field_net: torch.nn.Module, low: NDArray, high: NDArray,
             legends[name] = Legend(minimum=spec.minimum, maximum=spec.maximum, unit=spec.unit)
             uncertainty = (values.std(-1) / span).numpy()
         colourings[f"{name} uncertainty"] = ramp_colours(np.clip(uncertainty, 0.0, 1.0))
-        legends[f"{name} uncertainty"] = Legend(minimum=0.0, maximum=1.0,
-                                                unit="(0 sure, 1 unsure)")
+        legends[f"{name} uncertainty"] = Legend(
+            minimum=0.0, maximum=1.0, note="0: the map is sure, 1: it cannot tell "
+            + ("the classes apart (normalised entropy)" if spec.kind == "categorical"
+               else "(the ensemble's spread over the property's range)"))
     return MapLayers(vertices, np.asarray(mesh.faces, dtype=np.int32), colourings, legends)
