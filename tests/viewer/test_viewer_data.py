@@ -101,3 +101,29 @@ def test_a_record_from_before_snapshots_replays_its_final_map_and_says_so(
         assert replay.scene.sent["/arm"] == 0  # no joints recorded: no arm to pose
     finally:
         replay.close()
+
+
+def test_view_on_a_folder_that_is_not_a_record_exits_2_naming_it(tmp_path: Path, capsys
+                                                                 ) -> None:
+    from probefield.cli.main import main
+
+    assert main(["view", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path) in err and "not a run record" in err
+
+
+def test_without_viser_the_viewer_says_how_to_install_it(tmp_path: Path, capsys,
+                                                         monkeypatch) -> None:
+    import importlib.util
+
+    from probefield.cli.main import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "viser" else real(name, *a))
+    out = tmp_path / "record"
+    assert main(["run", "--scene", "tiny-test", "--viewer", "--out", str(out)]) == 2
+    assert "pip install -e \".[viewer]\"" in capsys.readouterr().err
+    assert not out.exists()  # refused before the record was made
+    assert main(["view", str(tmp_path)]) == 2
+    assert "viser" in capsys.readouterr().err

@@ -19,7 +19,7 @@ from probefield.field.config import preset
 from probefield.field.network import PropertyField
 from probefield.plugin_host import shared_registry
 from probefield.record.reading_plots import declared_plot
-from probefield.record.run_record import RunRecord
+from probefield.record.run_record import RecordError, RunRecord
 from probefield_sdk.registry import UnknownMode
 
 #: Margin (m) around the record's mesh when its box bounds the replayed surfaces.
@@ -64,8 +64,8 @@ def open_record_field(root: str | Path) -> RecordField:
     """The record at `root` ready to replay; ReplayError names what is missing."""
     try:
         record = RunRecord.open(root)
-    except Exception as exc:  # RecordError, or a folder that is not a record
-        raise ReplayError(f"{root}: not a run record ({exc})") from None
+    except RecordError as exc:  # says which folder and what to give instead
+        raise ReplayError(str(exc)) from None
     if not record.config_path.exists():
         raise ReplayError(f"{root}: no config.yaml; point probefield view at a run's "
                           f"output folder")
