@@ -28,14 +28,25 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _browser():
+def _serving(port: int) -> bool:
+    """The viewer answers HTTP (a bare socket probe would make it log a failed handshake)."""
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}", timeout=2):
+            return True
+    except OSError:
+        return False
+
+
+def _browser(niced: bool):
     sys.path.insert(0, str(HERE.parent / "tests" / "viewer"))
     from system_browser import browser
 
-    return browser()
+    return browser(nice=19 if niced else None)
 
 
-def run_once(out: Path, viewer: bool, extra: list[str]) -> dict:
+def run_once(out: Path, viewer: bool, extra: list[str], browser: str) -> dict:
     port = _free_port()
     command = [sys.executable, "-m", "probefield", "run", "--out", str(out), "--quiet",
                *extra] + (["--viewer", "--port", str(port)] if viewer else [])
@@ -45,13 +56,11 @@ def run_once(out: Path, viewer: bool, extra: list[str]) -> dict:
     try:
         if viewer:
             end = time.monotonic() + 300
-            while time.monotonic() < end and proc.poll() is None:
-                with socket.socket() as s:
-                    if s.connect_ex(("127.0.0.1", port)) == 0:
-                        break
+            while time.monotonic() < end and proc.poll() is None and not _serving(port):
                 time.sleep(0.5)
-            driver = _browser()
-            driver.get(f"http://127.0.0.1:{port}")
+            if browser != "none":
+                driver = _browser(niced=browser == "niced")
+                driver.get(f"http://127.0.0.1:{port}")
         code = proc.wait()
     finally:
         if driver is not None:
@@ -68,6 +77,10 @@ def main() -> int:
     parser.add_argument("--steps-per-second", type=float, default=30.0)
     parser.add_argument("--order", choices=("plain-first", "viewer-first"),
                         default="plain-first")
+    parser.add_argument("--browser", choices=("same", "niced", "none"), default="same",
+                        help="a headless Chromium on this machine connected the whole "
+                             "run (same), the same at nice 19, standing in for a browser "
+                             "on another machine (niced), or none")
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("run_args", nargs="*", help="extra `probefield run` arguments "
                         "(default: the demo)")
@@ -77,7 +90,7 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for k, viewer in enumerate(order):
-            row = run_once(Path(tmp) / f"run{k}", viewer, extra)
+            row = run_once(Path(tmp) / f"run{k}", viewer, extra, args.browser)
             rows.append(row)
             print(f"{'with' if viewer else 'without'} --viewer: {row['run_wall_s']:.1f} s "
                   f"(process {row['wall_s']:.1f} s), {row['interactions']} interactions, "
@@ -89,6 +102,7 @@ def main() -> int:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"command": sys.argv, "order": args.order,
+                                         "browser": args.browser,
                                          "runs": rows, "overhead": overhead}, indent=2))
     return 0 if all(r["exit"] == 0 for r in rows) else 1
 

@@ -86,9 +86,14 @@ def test_a_live_run_with_the_viewer_and_a_browser_connected_runs_to_the_end(
     run.start()
     driver = browser()
     try:
-        def serving() -> bool:
-            with socket.socket() as s:
-                return s.connect_ex(("127.0.0.1", port)) == 0
+        def serving() -> bool:  # over HTTP: a bare socket probe logs a failed handshake
+            import urllib.request
+
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}", timeout=2):
+                    return True
+            except OSError:
+                return False
 
         assert _wait(serving, 120), "the viewer never served"
         driver.get(f"http://127.0.0.1:{port}")

@@ -40,6 +40,7 @@ class RunWatch:
         self.config, self.scene, self.record = config, scene, record
         self.trainer, self.robot, self.observer = trainer, robot, observer
         self.watched = type(observer) is not RunObserver
+        self.bounds: tuple[np.ndarray, np.ndarray] | None = None
 
     def scanned(self, state: RunState, index: int) -> None:
         """After the scan (and fit): the cameras (`views.json`, for a replay), the arm, the
@@ -56,6 +57,9 @@ class RunWatch:
         except OSError as exc:
             log.warning("%s not written: %s", VIEWS, exc)
         if self.watched:
+            # the box the surface lies in, once per scan: it reads every view's depth
+            self.bounds = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
+                                   above_table=False)
             self.observer.scanned(cameras, self.robot.backend.joint_positions())
         self.mapped(state, index)
 
@@ -71,10 +75,14 @@ class RunWatch:
                 log.warning("snapshot %d not written: %s", index, exc)
         if not self.watched:
             return
-        weights = weights if weights is not None else self.trainer.weights_copy()
-        low, high = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
-                             above_table=False)
-        self.observer.mapped(weights, low, high, index)
+        if self.bounds is None:
+            self.bounds = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
+                                   above_table=False)
+        # the weights are the snapshot's copy, or taken only while someone is looking
+        if weights is None and self.observer.active:
+            weights = self.trainer.weights_copy()
+        if weights is not None:
+            self.observer.mapped(weights, *self.bounds, index)
         self.observer.arm(self.robot.backend.joint_positions())
 
     def selected(self, mode: Any, selection: Any, view_maps: Any, index: int) -> None:
@@ -86,7 +94,7 @@ class RunWatch:
         except (InteractionFailed, ValueError):
             approach = None
         candidates = None
-        if getattr(self.observer, "wants_candidates", False):
+        if getattr(self.observer, "wants_candidates", False) and self.observer.active:
             surface = view_maps.surface
             mask, _ = mode.feasibility.evaluate(surface)
             points = surface.points[mask & surface.valid]

@@ -19,6 +19,10 @@ log = logging.getLogger(__name__)
 class RunObserver:
     """No-op hooks; subclasses override the ones they need."""
 
+    #: Whether anyone is looking now: the loop skips the work only a viewer needs (the
+    #: feasible pixels, a copy of the weights beyond the snapshot's) while it is False.
+    active: bool = False
+
     def phase(self, name: str, index: int) -> None:
         """A step starts: 'scan', 'fit', 'select', 'act', 'train', 'finished' ..."""
 
@@ -51,6 +55,14 @@ class Observers(RunObserver):
 
     def __init__(self, observers: Sequence[RunObserver]) -> None:
         self.observers = list(observers)
+
+    @property
+    def active(self) -> bool:  # type: ignore[override]
+        return any(o.active for o in self.observers)
+
+    @property
+    def wants_candidates(self) -> bool:
+        return any(getattr(o, "wants_candidates", False) and o.active for o in self.observers)
 
     def _each(self, name: str, *args: Any) -> None:
         for observer in list(self.observers):

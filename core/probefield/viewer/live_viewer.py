@@ -9,7 +9,9 @@ run nothing but stale pictures.
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
 import queue
 import threading
 from collections.abc import Sequence
@@ -32,6 +34,8 @@ QUEUE_SIZE = 32
 #: Marching-cubes cells along the workspace's longest side for the live mesh (coarser
 #: than the record's 64: it is redone after every interaction, on the run's CPU).
 LIVE_RESOLUTION = 48
+#: The worker thread's niceness.
+WORKER_NICE = 10
 
 
 class LiveViewer(RunObserver):
@@ -52,10 +56,19 @@ class LiveViewer(RunObserver):
         self.phase_text, self.index, self.miou = "starting", 0, None
         self._map_lock = threading.Lock()
         self._latest_map: tuple[Any, ...] | None = None
+        self._shown_map: tuple[Any, ...] | None = None
         self.maps_shown = 0
         self._worker = threading.Thread(target=self._work, name="probefield-viewer",
                                         daemon=True)
         self._worker.start()
+        # a browser that connects later is shown the latest map at once
+        self.scene.server.on_client_connect(lambda _client: self._put(("map",)))
+
+    @property
+    def active(self) -> bool:  # type: ignore[override]
+        """A browser is connected: until one is, nothing is meshed or sent but the
+        latest weights are kept (a closed browser costs the run nothing)."""
+        return self.scene.on_clients() > 0
 
     @property
     def port(self) -> int:
@@ -86,7 +99,9 @@ class LiveViewer(RunObserver):
                index: int) -> None:
         with self._map_lock:
             self._latest_map = (field_state, np.array(low), np.array(high), index)
-        self._put(("map",))
+            self._shown_map = None
+        if self.active:
+            self._put(("map",))
 
     def selected(self, point: np.ndarray, normal: np.ndarray, approach: np.ndarray | None,
                  candidates: np.ndarray | None, rejected: dict[str, int], index: int) -> None:
@@ -110,6 +125,10 @@ class LiveViewer(RunObserver):
     # -- the worker ------------------------------------------------------------------------
 
     def _work(self) -> None:
+        # below the loop's priority (Linux nices threads one by one; the torch and marching
+        # cubes threads this one starts inherit it): the viewer gets what the loop leaves
+        with contextlib.suppress(AttributeError, OSError):
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WORKER_NICE)
         while True:
             item = self.queue.get()
             try:
@@ -136,9 +155,11 @@ class LiveViewer(RunObserver):
             self.scene.show_arm(item[1])
         elif kind == "map":
             with self._map_lock:
-                latest, self._latest_map = self._latest_map, None
-            if latest is None:  # a newer one was already meshed
-                return
+                latest = self._latest_map
+                if latest is None or self._shown_map is latest:
+                    return  # nothing yet, or this one is already shown
+                self._shown_map = latest
+
             weights, low, high, index = latest
             self.field.load_state_dict(weights)
             try:
