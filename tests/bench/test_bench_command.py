@@ -144,6 +144,7 @@ def test_a_failed_cell_is_reported_and_the_others_still_run(tmp_path):
     assert results[good]["status"] == "finished"  # the bench went on after the failure
 
 
+@pytest.mark.slow  # two cells (about 100 s): .ci/run runs it with the Ray test
 def test_a_sweep_multiplies_the_grid_and_the_table_shows_the_swept_field(run_cli, tmp_path):
     out = tmp_path / "bench"
     result = run_cli("bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds",

@@ -103,16 +103,6 @@ def test_report_is_one_self_contained_html_page(small_record, tmp_path):
     assert page.count("force (N) against displacement (m)") == 4
 
 
-def test_rerun_logs_the_live_run_when_asked(tmp_path):
-    pytest.importorskip("rerun")
-    from small_runs import small_run
-
-    metrics, _ = small_run(tmp_path / "run", interactions=1, rerun=True)
-    recording = tmp_path / "run" / "rerun.rrd"
-    assert metrics["status"] == "finished"
-    assert recording.is_file() and recording.stat().st_size > 10_000
-
-
 def test_a_step_budget_trains_the_same_number_of_steps_whatever_the_load(tmp_path):
     """`training.steps_per_second`: budgets become step counts (the bench's setting)."""
     from small_runs import SMALL, small_run

@@ -72,6 +72,12 @@ def test_the_arm_is_drawn_from_the_urdfs_capsules_at_its_joints() -> None:
     assert any(moved) and not all(moved)  # the base stays, the hand moves
 
 
+def test_rerun_logs_the_live_run_when_asked(viewer_record: Path) -> None:
+    pytest.importorskip("rerun")
+    recording = viewer_record / "rerun.rrd"
+    assert recording.is_file() and recording.stat().st_size > 10_000
+
+
 def test_a_folder_that_is_not_a_record_is_refused_by_name(tmp_path: Path) -> None:
     with pytest.raises(ReplayError, match=r"config\.yaml"):
         open_record_field(tmp_path)
