@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
 from typing import Any
 
@@ -45,13 +46,12 @@ def view(args: argparse.Namespace) -> int:
           f"{frames} map(s){'' if replay.snapshots else ', final map only: no snapshots'})")
     print(f"viewer: http://{args.host}:{replay.port}  (Ctrl-C to stop)", flush=True)
     try:
-        if args.serve_s is not None:
-            time.sleep(args.serve_s)
-        else:
-            while True:
-                time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
+        with contextlib.suppress(KeyboardInterrupt):  # Ctrl-C is how a person stops it
+            if args.serve_s is not None:
+                time.sleep(args.serve_s)
+            else:
+                while True:
+                    time.sleep(3600)
     finally:
         replay.close()
     return 0

@@ -24,22 +24,15 @@ from probefield_sdk import InteractionFailed, Pose
 SELECTION_ROUNDS = 6
 
 
-def measured_points(entries: Sequence[Interaction]) -> dict[str, np.ndarray]:
-    """Per head, the 3D target points of the successful measurements so far."""
+def measured_points(entries: Sequence[Interaction], attribute: str = "point"
+                    ) -> dict[str, np.ndarray]:
+    """Per head, the 3D target points of the successful measurements so far (or, with
+    `attribute="normal"`, the surface normals there, in the same order)."""
     out: dict[str, list] = {}
     for entry in entries:
         if entry.success:
-            out.setdefault(entry.property, []).append(list(entry.point))
-    return {head: np.asarray(points) for head, points in out.items()}
-
-
-def measured_normals(entries: Sequence[Interaction]) -> dict[str, np.ndarray]:
-    """Per head, the surface normals at `measured_points` (same order)."""
-    out: dict[str, list] = {}
-    for entry in entries:
-        if entry.success:
-            out.setdefault(entry.property, []).append(list(entry.normal))
-    return {head: np.asarray(normals) for head, normals in out.items()}
+            out.setdefault(entry.property, []).append(list(getattr(entry, attribute)))
+    return {head: np.asarray(values) for head, values in out.items()}
 
 
 class TargetChooser:
@@ -54,7 +47,7 @@ class TargetChooser:
     def query_maps(self, state: RunState) -> list[ViewMaps]:
         """The query views as selection ranks them (coverage of the measurements included)."""
         measured = measured_points(state.entries)
-        normals = measured_normals(state.entries)
+        normals = measured_points(state.entries, "normal")
         return [self.renderer.render(state, v, measured, normals) for v in state.query_views()]
 
     def actionable_doubt(self, mode: ActiveMode, maps: Sequence[ViewMaps],

@@ -82,11 +82,9 @@ class LiveViewer(RunObserver):
                 self.queue.put_nowait(item)
                 return
             except queue.Full:
-                try:
+                with contextlib.suppress(queue.Empty):  # the worker took one meanwhile
                     self.queue.get_nowait()
                     self.dropped += 1
-                except queue.Empty:
-                    pass
 
     def phase(self, name: str, index: int) -> None:
         self._put(("phase", name, index))

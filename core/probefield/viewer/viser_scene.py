@@ -123,11 +123,11 @@ class ViewerScene:
         self.target_info = gui.add_markdown("")
         self._plot: Any = None
         self.colouring.on_update(lambda _: self._draw_mesh())
-        self._add_floor()
+        self._add_axes()
 
     # -- the scene -----------------------------------------------------------------------
 
-    def _add_floor(self) -> None:
+    def _add_axes(self) -> None:
         self.server.scene.add_frame("/world", show_axes=True, axes_length=0.1,
                                     axes_radius=0.003)
         self.sent["/world"] += 1
