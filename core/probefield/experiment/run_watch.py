@@ -57,9 +57,7 @@ class RunWatch:
         except OSError as exc:
             log.warning("%s not written: %s", VIEWS, exc)
         if self.watched:
-            # the box the surface lies in, once per scan: it reads every view's depth
-            self.bounds = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
-                                   above_table=False)
+            self.bounds = None  # a new scan: its surface box is measured afresh
             self.observer.scanned(cameras, self.robot.backend.joint_positions())
         self.mapped(state, index)
 
@@ -75,7 +73,7 @@ class RunWatch:
                 log.warning("snapshot %d not written: %s", index, exc)
         if not self.watched:
             return
-        if self.bounds is None:
+        if self.bounds is None:  # once per scan: it reads every view's depth
             self.bounds = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
                                    above_table=False)
         # the weights are the snapshot's copy, or taken only while someone is looking
@@ -94,7 +92,7 @@ class RunWatch:
         except (InteractionFailed, ValueError):
             approach = None
         candidates = None
-        if getattr(self.observer, "wants_candidates", False) and self.observer.active:
+        if self.observer.wants_candidates and self.observer.active:
             surface = view_maps.surface
             mask, _ = mode.feasibility.evaluate(surface)
             points = surface.points[mask & surface.valid]

@@ -85,8 +85,12 @@ def reading_plot(entry: Any, record_root: Path, plot: tuple[str, str] | None
         x = np.arange(y.shape[-1], dtype=float)
         x_name = "sample"
     # a 2-D channel is several readings of one spectrum (rows) or samples of a vector
-    ys = [row for row in np.atleast_2d(y)] if y.ndim == 2 and y.shape[1] == len(x) else (
-        [y[:, k] for k in range(y.shape[1])] if y.ndim == 2 else [y])
+    if y.ndim == 1:
+        ys = [y]
+    elif y.shape[1] == len(x):
+        ys = list(y)  # rows along x
+    else:
+        ys = list(y.T)  # columns along x
     if any(len(s) != len(x) for s in ys):
         return None
     x, ys = _thin(x, ys)

@@ -22,6 +22,8 @@ class RunObserver:
     #: Whether anyone is looking now: the loop skips the work only a viewer needs (the
     #: feasible pixels, a copy of the weights beyond the snapshot's) while it is False.
     active: bool = False
+    #: Whether it shows the pixels the feasibility rules kept (the live viewer does).
+    wants_candidates: bool = False
 
     def phase(self, name: str, index: int) -> None:
         """A step starts: 'scan', 'fit', 'select', 'act', 'train', 'finished' ..."""
@@ -61,8 +63,8 @@ class Observers(RunObserver):
         return any(o.active for o in self.observers)
 
     @property
-    def wants_candidates(self) -> bool:
-        return any(getattr(o, "wants_candidates", False) and o.active for o in self.observers)
+    def wants_candidates(self) -> bool:  # type: ignore[override]
+        return any(o.wants_candidates and o.active for o in self.observers)
 
     def _each(self, name: str, *args: Any) -> None:
         for observer in list(self.observers):

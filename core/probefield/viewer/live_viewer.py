@@ -97,7 +97,6 @@ class LiveViewer(RunObserver):
                index: int) -> None:
         with self._map_lock:
             self._latest_map = (field_state, np.array(low), np.array(high), index)
-            self._shown_map = None
         if self.active:
             self._put(("map",))
 

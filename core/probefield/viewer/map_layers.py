@@ -40,8 +40,8 @@ class Legend:
                                for name, c in self.classes)
         if self.minimum is None:
             return ""
-        ramp = (f"dark purple {self.minimum:g} {self.unit} -> yellow "
-                f"{self.maximum:g} {self.unit}").replace("  ", " ").strip()
+        unit = f" {self.unit}" if self.unit else ""
+        ramp = f"dark purple {self.minimum:g}{unit} -> yellow {self.maximum:g}{unit}"
         return f"{ramp}  \n{self.note}" if self.note else ramp
 
 
