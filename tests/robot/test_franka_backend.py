@@ -132,9 +132,13 @@ def test_guarded_move_stops_within_force_limit_on_block(sim_backend) -> None:
           f"{trace.stop_reason}, final force {force[-1]:.2f} N, travel "
           f"{trace.travel(move.direction)[-1] * 1000:.1f} mm")
     assert trace.stop_reason == "force_limit"
-    # Stopped on the first sample at the limit; first contact with the rigid block adds an
-    # impact transient of a few newtons within one 5 ms sample (GuardedMove's docstring).
-    assert np.all(force[:-1] < 8.0) and 8.0 <= force[-1] < 8.0 + 6.0
+    # Stopped on the first sample whose |F| reaches the limit (the stop is sign-free, like the
+    # in-loop reaction), so it is the norm that crosses 8 N; the force along the press can be
+    # a hair below it. First contact with the rigid block adds an impact transient of a few
+    # newtons within one 5 ms sample (GuardedMove's docstring).
+    magnitude = np.linalg.norm(trace.wrench[:, :3], axis=1)
+    assert np.all(magnitude[:-1] < 8.0) and 8.0 <= magnitude[-1] < 8.0 + 6.0
+    assert force[-1] > 0.95 * magnitude[-1]  # and almost all of it is along the press
     assert trace.wrench[-1, 2] > 0  # pressing down reads +z: the table pushes up
     travel = trace.travel(move.direction)
     assert 0.03 < travel[-1] < 0.1  # the hand meets the block ~70 mm down
