@@ -1,5 +1,13 @@
 """What `--viewer` costs a run: the demo's wall time without and with the live viewer,
-a headless Chromium connected to it the whole time (the issue's bar: <= 5 % apart).
+something connected to it the whole time (the issue's bar: <= 5 % apart).
+
+What is connected (`--browser`): a headless Chromium on this machine (`same`, or `niced`
+at nice 19), nothing (`none`), or `client`: a websocket client that speaks viser's protocol
+and receives every message the viewer sends but draws nothing. That is the viewer's own
+cost with a browser watching from another machine, as it would beside a robot; the
+Chromium rows add what the browser's software WebGL takes from the same CPU.
+`--client-delay-s` makes the client slow: it waits that long after each message it reads,
+so the viewer's sends back up behind it (a browser on a slow link or machine).
 
 Training is counted in optimiser steps (`--steps-per-second`), so a viewer that stole CPU
 from the loop would show as a longer run rather than as a less trained map. Runs one after
@@ -16,7 +24,9 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from collections import Counter
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -46,7 +56,54 @@ def _browser(niced: bool):
     return browser(nice=19 if niced else None)
 
 
-def run_once(out: Path, viewer: bool, extra: list[str], browser: str) -> dict:
+class ProtocolClient:
+    """A viser client without a renderer, on a thread: it reads until the server closes."""
+
+    def __init__(self, port: int, delay_s: float) -> None:
+        import viser
+        from websockets.sync.client import connect
+
+        self.connection = connect(f"ws://127.0.0.1:{port}",
+                                  subprotocols=[f"viser-v{viser.__version__}"],
+                                  max_size=None, open_timeout=30)
+        self.delay_s, self.messages, self.bytes = delay_s, 0, 0
+        self.kinds: Counter[str] = Counter()
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self) -> None:
+        from websockets.exceptions import ConnectionClosed
+
+        try:
+            for message in self.connection:
+                self.messages += 1
+                self.bytes += len(message)
+                self._count_kinds(message)
+                if self.delay_s:
+                    time.sleep(self.delay_s)
+        except ConnectionClosed:
+            pass
+
+    def _count_kinds(self, message: bytes) -> None:
+        """What the window carried, by message type: its header gives the sizes of the
+        zstd-compressed msgpack part that lists them (the arrays follow it raw)."""
+        import msgspec
+        import zstandard
+
+        size = int.from_bytes(message[:8], "little")
+        packed = int.from_bytes(message[8:16], "little")
+        inner = zstandard.ZstdDecompressor().decompress(message[16:16 + packed],
+                                                         max_output_size=size)
+        for item in msgspec.msgpack.decode(inner)["messages"]:
+            self.kinds[str(item.get("type"))] += 1
+
+    def quit(self) -> None:
+        self.connection.close()
+        self.thread.join(10)
+
+
+def run_once(out: Path, viewer: bool, extra: list[str], browser: str,
+             delay_s: float = 0.0) -> dict:
     port = _free_port()
     command = [sys.executable, "-m", "probefield", "run", "--out", str(out), "--quiet",
                *extra] + (["--viewer", "--port", str(port)] if viewer else [])
@@ -58,7 +115,9 @@ def run_once(out: Path, viewer: bool, extra: list[str], browser: str) -> dict:
             end = time.monotonic() + 300
             while time.monotonic() < end and proc.poll() is None and not _serving(port):
                 time.sleep(0.5)
-            if browser != "none":
+            if browser == "client":
+                driver = ProtocolClient(port, delay_s)
+            elif browser != "none":
                 driver = _browser(niced=browser == "niced")
                 driver.get(f"http://127.0.0.1:{port}")
         code = proc.wait()
@@ -67,9 +126,13 @@ def run_once(out: Path, viewer: bool, extra: list[str], browser: str) -> dict:
             driver.quit()
     wall = time.perf_counter() - started
     metrics = json.loads((out / "metrics.json").read_text())
-    return {"viewer": viewer, "exit": code, "wall_s": wall, "run_wall_s": metrics["wall_s"],
-            "status": metrics["status"], "interactions": metrics["interactions"],
-            "miou": metrics["curve"][-1].get("rigidity.miou")}
+    row = {"viewer": viewer, "exit": code, "wall_s": wall, "run_wall_s": metrics["wall_s"],
+           "status": metrics["status"], "interactions": metrics["interactions"],
+           "miou": metrics["curve"][-1].get("rigidity.miou")}
+    if isinstance(driver, ProtocolClient):
+        row["client"] = {"messages": driver.messages, "bytes": driver.bytes,
+                         "delay_s": delay_s, "kinds": dict(driver.kinds)}
+    return row
 
 
 def main() -> int:
@@ -77,10 +140,15 @@ def main() -> int:
     parser.add_argument("--steps-per-second", type=float, default=30.0)
     parser.add_argument("--order", choices=("plain-first", "viewer-first"),
                         default="plain-first")
-    parser.add_argument("--browser", choices=("same", "niced", "none"), default="same",
+    parser.add_argument("--browser", choices=("same", "niced", "client", "none"),
+                        default="same",
                         help="a headless Chromium on this machine connected the whole "
-                             "run (same), the same at nice 19, standing in for a browser "
-                             "on another machine (niced), or none")
+                             "run (same), the same at nice 19 (niced), a protocol client "
+                             "that draws nothing, standing in for a browser on another "
+                             "machine (client), or nothing (none)")
+    parser.add_argument("--client-delay-s", type=float, default=0.0,
+                        help="with --browser client: wait this long after each message "
+                             "read (a slow browser)")
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("run_args", nargs="*", help="extra `probefield run` arguments "
                         "(default: the demo)")
@@ -90,11 +158,16 @@ def main() -> int:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for k, viewer in enumerate(order):
-            row = run_once(Path(tmp) / f"run{k}", viewer, extra, args.browser)
+            row = run_once(Path(tmp) / f"run{k}", viewer, extra, args.browser,
+                           args.client_delay_s)
             rows.append(row)
+            client = row.get("client")
+            seen = (f", the client read {client['messages']} messages "
+                    f"({client['bytes'] / 1e6:.1f} MB), meshes "
+                    f"{client['kinds'].get('MeshMessage', 0)}" if client else "")
             print(f"{'with' if viewer else 'without'} --viewer: {row['run_wall_s']:.1f} s "
                   f"(process {row['wall_s']:.1f} s), {row['interactions']} interactions, "
-                  f"{row['status']}, final mIoU {row['miou']}", flush=True)
+                  f"{row['status']}, final mIoU {row['miou']}{seen}", flush=True)
     plain = next(r for r in rows if not r["viewer"])
     viewed = next(r for r in rows if r["viewer"])
     overhead = viewed["run_wall_s"] / plain["run_wall_s"] - 1.0
@@ -103,6 +176,7 @@ def main() -> int:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"command": sys.argv, "order": args.order,
                                          "browser": args.browser,
+                                         "client_delay_s": args.client_delay_s,
                                          "runs": rows, "overhead": overhead}, indent=2))
     return 0 if all(r["exit"] == 0 for r in rows) else 1
 

@@ -46,6 +46,7 @@ def _kill_while_second_cell_runs(command: list[str], out: Path, log: Path) -> No
     driver.wait()
 
 
+@pytest.mark.slow  # about 60 s: .ci/run runs it with the Ray test
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="dying with the driver is "
                     "done on Linux (PR_SET_PDEATHSIG)")
 def test_bench_runs_a_tiny_grid_and_writes_its_results(run_cli, tmp_path):

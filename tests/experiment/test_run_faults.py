@@ -62,6 +62,7 @@ def _knock_over(backend, name: str) -> None:
     mujoco.mj_forward(model, data)
 
 
+@pytest.mark.slow  # about 20 s: .ci/run runs it after the default suite
 def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
     from probefield.experiment import session as session_module
 

@@ -117,6 +117,7 @@ def test_a_step_budget_trains_the_same_number_of_steps_whatever_the_load(tmp_pat
     assert checkpoint["iteration"] == expected
 
 
+@pytest.mark.slow  # about 40 s: .ci/run runs it after the default suite
 def test_a_second_run_of_the_seed_gives_the_same_record_under_load(small_record, tmp_path,
                                                                    monkeypatch):
     """With step budgets the simulator counts the training while the arm moves by its own

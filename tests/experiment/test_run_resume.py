@@ -68,6 +68,7 @@ def test_a_killed_run_resumes_from_its_record(tmp_path):
     assert [p["interactions"] for p in metrics["curve"]][-3:] == [1, 2, 3]
 
 
+@pytest.mark.slow  # about 55 s: .ci/run runs it after the default suite
 def test_ctrl_c_leaves_a_complete_resumable_record(tmp_path):
     out = tmp_path / "run"
     process = start(out, interactions=3)
