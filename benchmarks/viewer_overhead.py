@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import socket
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -57,15 +58,24 @@ def _browser(niced: bool):
 
 
 class ProtocolClient:
-    """A viser client without a renderer, on a thread: it reads until the server closes."""
+    """A viser client without a renderer, on a thread: it reads until the server closes.
+    The field's maps arrive as `GlbMessage`s (the arm's links as `MeshMessage`s)."""
 
     def __init__(self, port: int, delay_s: float) -> None:
+        import msgspec
         import viser
         from websockets.sync.client import connect
 
         self.connection = connect(f"ws://127.0.0.1:{port}",
                                   subprotocols=[f"viser-v{viser.__version__}"],
                                   max_size=None, open_timeout=30)
+        # viser counts a client as connected (and the viewer starts meshing for it) from
+        # its first camera message, which a browser sends as soon as it draws
+        self.connection.send(msgspec.msgpack.encode({
+            "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],
+            "position": [1.6, 0.0, 1.2], "fov": 1.0, "near": 0.01, "far": 100.0,
+            "image_height": 720, "image_width": 1280, "look_at": [0.5, 0.0, 0.0],
+            "up_direction": [0.0, 0.0, 1.0]}))
         self.delay_s, self.messages, self.bytes = delay_s, 0, 0
         self.kinds: Counter[str] = Counter()
         self.thread = threading.Thread(target=self._read, daemon=True)
@@ -149,12 +159,15 @@ def main() -> int:
     parser.add_argument("--client-delay-s", type=float, default=0.0,
                         help="with --browser client: wait this long after each message "
                              "read (a slow browser)")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="pairs of runs, alternating; the overhead is the median of "
+                             "the pairs' (one pair's runs differ by a few per cent here)")
     parser.add_argument("--json", type=Path, help="also write the figures here")
     parser.add_argument("run_args", nargs="*", help="extra `probefield run` arguments "
                         "(default: the demo)")
     args = parser.parse_args()
     extra = ["--steps-per-second", str(args.steps_per_second), *args.run_args]
-    order = [False, True] if args.order == "plain-first" else [True, False]
+    order = ([False, True] if args.order == "plain-first" else [True, False]) * args.repeats
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for k, viewer in enumerate(order):
@@ -163,21 +176,26 @@ def main() -> int:
             rows.append(row)
             client = row.get("client")
             seen = (f", the client read {client['messages']} messages "
-                    f"({client['bytes'] / 1e6:.1f} MB), meshes "
-                    f"{client['kinds'].get('MeshMessage', 0)}" if client else "")
+                    f"({client['bytes'] / 1e6:.1f} MB), maps "
+                    f"{client['kinds'].get('GlbMessage', 0)}" if client else "")
             print(f"{'with' if viewer else 'without'} --viewer: {row['run_wall_s']:.1f} s "
                   f"(process {row['wall_s']:.1f} s), {row['interactions']} interactions, "
                   f"{row['status']}, final mIoU {row['miou']}{seen}", flush=True)
-    plain = next(r for r in rows if not r["viewer"])
-    viewed = next(r for r in rows if r["viewer"])
-    overhead = viewed["run_wall_s"] / plain["run_wall_s"] - 1.0
-    print(f"viewer overhead: {overhead:+.1%} of the run's wall time (bar: <= 5 %)")
+    pairs = [rows[k : k + 2] for k in range(0, len(rows), 2)]
+    overheads = [next(r for r in pair if r["viewer"])["run_wall_s"]
+                 / next(r for r in pair if not r["viewer"])["run_wall_s"] - 1.0
+                 for pair in pairs]
+    overhead = statistics.median(overheads)
+    each = ", ".join(f"{o:+.1%}" for o in overheads)
+    print(f"viewer overhead: {overhead:+.1%} of the run's wall time (median of {len(pairs)} "
+          f"pair(s): {each}; bar: <= 5 %)")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"command": sys.argv, "order": args.order,
                                          "browser": args.browser,
                                          "client_delay_s": args.client_delay_s,
-                                         "runs": rows, "overhead": overhead}, indent=2))
+                                         "runs": rows, "pair_overheads": overheads,
+                                         "overhead": overhead}, indent=2))
     return 0 if all(r["exit"] == 0 for r in rows) else 1
 
 

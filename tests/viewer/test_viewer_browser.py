@@ -73,10 +73,13 @@ def test_view_sends_the_map_the_arm_and_every_interaction_to_a_real_browser(
 
 @pytest.mark.slow
 def test_a_live_run_with_the_viewer_and_a_browser_connected_runs_to_the_end(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
-        ) -> None:
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture,
+        caplog: pytest.LogCaptureFixture) -> None:
+    import logging
+
     from probefield.cli.main import main
 
+    caplog.set_level(logging.INFO, logger="probefield.viewer")
     monkeypatch.setenv("PROBEFIELD_CONFIG_DIR", str(tmp_path / "config"))
     port, out, codes = _free_port(), tmp_path / "record", []
     args = ["run", "--scene", "tiny-test", "--interactions", "2", "--geometry-s", "8",
@@ -108,3 +111,6 @@ def test_a_live_run_with_the_viewer_and_a_browser_connected_runs_to_the_end(
     assert codes == [0]
     assert len((out / "interactions.jsonl").read_text().splitlines()) == 2
     assert _drawn(shot)
+    # the mesher process meshed maps for the connected browser, and they were sent
+    shown = [r.args[0] for r in caplog.records if r.msg == "viewer: %d maps shown"]
+    assert shown and shown[0] >= 1, caplog.text

@@ -133,3 +133,37 @@ def test_without_viser_the_viewer_says_how_to_install_it(tmp_path: Path, capsys,
     assert not out.exists()  # refused before the record was made
     assert main(["view", str(tmp_path)]) == 2
     assert "viser" in capsys.readouterr().err
+
+
+def test_the_live_mesher_process_meshes_the_newest_map_one_at_a_time(
+        viewer_record: Path) -> None:
+    """The live viewer meshes in a nice-19 process (a thread would share torch's pool with
+    the loop): it gives the same surface as meshing here, and takes one job at a time."""
+    import threading
+
+    from probefield.viewer.mesher_process import MesherProcess
+
+    source = open_record_field(viewer_record)
+    source.load(2)
+    weights = {k: v.clone() for k, v in source.field.state_dict().items()}
+    results, done = [], threading.Event()
+
+    def got(result) -> None:
+        results.append(result)
+        done.set()
+
+    mesher = MesherProcess(source.config, 32, got)
+    try:
+        assert mesher.submit(weights, source.low, source.high, 2)
+        assert not mesher.submit(weights, source.low, source.high, 3)  # busy: refused
+        assert done.wait(120), "the mesher process never answered"
+        outcome, layers, index = results[0]
+        assert (outcome, index) == ("layers", 2)
+        here = map_layers(source.field, source.low, source.high, 32)
+        assert len(layers.vertices) == len(here.vertices)
+        np.testing.assert_allclose(layers.vertices, here.vertices, atol=1e-5)
+        assert np.array_equal(layers.colourings["rigidity"], here.colourings["rigidity"])
+        assert not mesher.busy
+        assert mesher.submit(weights, source.low, source.high, 3)  # free again
+    finally:
+        mesher.close()

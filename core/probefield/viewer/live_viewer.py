@@ -1,10 +1,10 @@
 """`probefield run --viewer`: the run as it happens, in the browser.
 
 The loop's hooks only put small things on a bounded queue (a copy of the weights, a
-point, a phase name) and return; a worker thread meshes the field and feeds viser. When
-the queue is full the oldest update is dropped, and of several maps waiting only the
-newest is meshed, so a slow or closed browser, or a machine too busy to mesh, costs the
-run nothing but stale pictures.
+point, a phase name) and return; a worker thread feeds viser, and a process at the lowest
+priority meshes the field (`mesher_process.py`). When the queue is full the oldest update
+is dropped, and of several maps waiting only the newest is meshed, so a slow or closed
+browser, or a machine too busy to mesh, costs the run nothing but stale pictures.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import numpy as np
 from probefield.experiment.run_config import RunConfig
 from probefield.record.reading_plots import reading_plot
 from probefield.record.run_observer import RunObserver
-from probefield.viewer.map_layers import map_layers
+from probefield.viewer.mesher_process import MesherProcess, Result
 from probefield.viewer.record_field import empty_field, reading_plots
 from probefield.viewer.viser_scene import Marker, ViewerScene, marker_colour, marker_text
 
@@ -34,7 +34,7 @@ QUEUE_SIZE = 32
 #: Marching-cubes cells along the workspace's longest side for the live mesh (coarser
 #: than the record's 64: it is redone after every interaction, on the run's CPU).
 LIVE_RESOLUTION = 48
-#: The worker thread's niceness.
+#: The worker thread's niceness (it only talks to viser; the meshing is a process).
 WORKER_NICE = 10
 
 
@@ -47,8 +47,7 @@ class LiveViewer(RunObserver):
                  resolution: int = LIVE_RESOLUTION) -> None:
         self.config, self.resolution = config, resolution
         self.scene = ViewerScene(port, host, title=f"probefield run: {config.scene}")
-        self.field = empty_field(config)
-        self.specs = self.field.specs
+        self.specs = empty_field(config).specs
         self.plots = reading_plots(config)
         self.queue: queue.Queue[tuple[Any, ...]] = queue.Queue(QUEUE_SIZE)
         self.dropped = 0
@@ -61,6 +60,7 @@ class LiveViewer(RunObserver):
         self._worker = threading.Thread(target=self._work, name="probefield-viewer",
                                         daemon=True)
         self._worker.start()
+        self.mesher = MesherProcess(config, resolution, self._meshed)
         # a browser that connects later is shown the latest map at once
         self.scene.server.on_client_connect(lambda _client: self._put(("map",)))
 
@@ -110,10 +110,16 @@ class LiveViewer(RunObserver):
     def arm(self, q: np.ndarray) -> None:
         self._put(("arm", np.array(q, float)))
 
+    def _meshed(self, result: Result) -> None:
+        """From the mesher's thread: to the worker, which alone talks to viser."""
+        self._put(("meshed", *result))
+
     def close(self) -> None:
         """Let the worker show what is queued (a few seconds at most), then stop serving."""
         self._put(("close",))
         self._worker.join(timeout=30.0)
+        self.mesher.close()
+        log.info("viewer: %d maps shown", self.maps_shown)
         if self.dropped:
             log.info("viewer: %d updates dropped while the browser or the mesher lagged",
                      self.dropped)
@@ -154,19 +160,19 @@ class LiveViewer(RunObserver):
             with self._map_lock:
                 latest = self._latest_map
                 if latest is None or self._shown_map is latest:
-                    return  # nothing yet, or this one is already shown
+                    return  # nothing yet, or this one is already shown or being meshed
+                if not self.mesher.submit(*latest):
+                    return  # meshing an older one; its result asks again
                 self._shown_map = latest
-
-            weights, low, high, index = latest
-            self.field.load_state_dict(weights)
-            try:
-                layers = map_layers(self.field, low, high, self.resolution)
-            except ValueError as exc:  # a young field with no surface yet
-                log.info("viewer: no mesh yet (%s)", exc)
-                return
-            after = "the scan" if index == 0 else f"interaction {index}"
-            self.scene.show_layers(layers, f"map after {after}")
-            self.maps_shown += 1
+        elif kind == "meshed":
+            outcome, payload, index = item[1:]
+            if outcome == "layers":
+                after = "the scan" if index == 0 else f"interaction {index}"
+                self.scene.show_layers(payload, f"map after {after}")
+                self.maps_shown += 1
+            else:
+                log.info("viewer: no mesh yet (%s)", payload)
+            self._show(("map",))  # a newer map that came while this one was meshed
         elif kind == "target":
             point, normal, approach, candidates, rejected, index = item[1:]
             self.scene.show_target(point, normal, approach, candidates, rejected, index)
