@@ -28,6 +28,10 @@ def small_run(out: Path, on_event: Any = None, **overrides: Any) -> tuple[dict, 
 PINNED = Path(__file__).parent / "data" / "pinned_small_run.json"
 
 
+#: A curve point's clocks: they hold wall seconds, which no two runs share.
+CLOCKS = ("wall_s", "robot_s")
+
+
 def pinned_view(root: Path) -> dict[str, Any]:
     """What a refactoring of the loop must not move: where each interaction acted, what it
     read and labelled, and the map's scores after it and at the end."""
@@ -40,7 +44,7 @@ def pinned_view(root: Path) -> dict[str, Any]:
             "reason", "label", "labelled_keyframes")
     return {
         "interactions": [{**{k: e[k] for k in keep},
-                          "metrics": {k: v for k, v in e["metrics"].items() if k != "wall_s"}}
+                          "metrics": {k: v for k, v in e["metrics"].items() if k not in CLOCKS}}
                          for e in entries],
         "final": {k: metrics[k] for k in ("status", "miou", "false_confidence", "heldout",
                                           "noi_0.9")},

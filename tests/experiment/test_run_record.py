@@ -66,6 +66,35 @@ def test_measured_labels_match_what_the_robot_touched(small_record):
         assert entry.label.name == _touched(scene, np.array(entry.point)), entry
 
 
+def test_the_record_keeps_the_robots_time_beside_the_wall_time(small_record):
+    """Robot time: the arm's motion by the simulator's clock plus the computing it waits on,
+    so a run's cost on the arm does not depend on how fast this machine simulates."""
+    metrics, _ = small_record
+    robot = [p["robot_s"] for p in metrics["curve"]]
+    assert robot == sorted(robot) and robot[0] > 0  # the scan moved the arm and fitted
+    waited = sum(metrics["phase_s"][p] for p in ("train", "select", "mesh"))
+    assert metrics["motion_s"] > 5.0  # a scan ring and four pokes, each many seconds
+    assert metrics["robot_s"] == pytest.approx(metrics["motion_s"] + waited, rel=1e-3)
+    assert robot[-1] <= metrics["robot_s"]
+    noi = metrics["noi_0.9"]["rigidity"]
+    reached = metrics["robot_s_0.9"]["rigidity"]
+    assert (reached is None) == (noi is None)
+    if noi is not None:
+        assert reached == metrics["curve"][noi]["robot_s"]
+
+
+def test_on_tiny_test_each_first_label_shows_on_its_object_one_interaction_later(
+        small_record):
+    """The default small run (tiny-test, 4 pokes): every class first labelled before the
+    last interaction covers its object, IoU >= 0.5, on the map one interaction later."""
+    metrics, _ = small_record
+    first = metrics["first_label"]["rigidity"]
+    assert first["n"] >= 1, first
+    assert first["shown"] == first["n"], first
+    scored = [p for p in metrics["curve"] if "rigidity.first_label_iou" in p]
+    assert [p["rigidity.first_label_iou"] for p in scored] == first["iou"]
+
+
 def test_the_map_gets_the_labelled_objects_right(small_record):
     metrics, _ = small_record
     assert metrics["miou"] > 0.6
@@ -126,7 +155,7 @@ def test_a_second_run_of_the_seed_gives_the_same_record_under_load(small_record,
     import subprocess
     import sys
 
-    from small_runs import small_run
+    from small_runs import CLOCKS, small_run
 
     _, first = small_record
     monkeypatch.setenv("PROBEFIELD_CONFIG_DIR", str(tmp_path / "config"))
@@ -143,7 +172,7 @@ def test_a_second_run_of_the_seed_gives_the_same_record_under_load(small_record,
 
     def timeless(entries):
         for e in entries:
-            e["metrics"] = {k: v for k, v in e["metrics"].items() if k != "wall_s"}
+            e["metrics"] = {k: v for k, v in e["metrics"].items() if k not in CLOCKS}
         return entries
 
     assert timeless(lines(tmp_path / "again")) == timeless(lines(first))

@@ -85,11 +85,14 @@ def test_ctrl_c_leaves_a_complete_resumable_record(tmp_path):
     more = resume(out, "--interactions", "4")
     assert more.returncode == 0, more.stderr
     assert [e.index for e in RunRecord.open(out).interactions()] == [1, 2, 3, 4]
-    # time per phase covers both sessions, as wall_s does
+    # time per phase covers both sessions, as wall_s does, and so does the robot's time
     after = json.loads((out / "metrics.json").read_text())
     assert all(after["phase_s"][k] >= v for k, v in metrics["phase_s"].items())
     assert after["phase_s"]["train"] > metrics["phase_s"]["train"]
     assert after["wall_s"] > metrics["wall_s"]
+    assert after["motion_s"] > metrics["motion_s"] and after["robot_s"] > metrics["robot_s"]
+    robot = [p["robot_s"] for p in after["curve"]]
+    assert robot == sorted(robot)
 
 
 def test_resume_refuses_to_change_what_the_record_was_made_with(tmp_path):

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from probefield.bench.grid import Cell
-from probefield.evaluation.metrics import interactions_to
+from probefield.evaluation.metrics import interactions_to, robot_time_to
 
 #: Targets of the bench (issue 7): mean over seeds, <= 30 interactions.
 MIOU_TARGETS = {"material-objects": 0.91, "laundry-pile": 0.89, "rigidity-mix": 0.91}
@@ -105,6 +105,16 @@ def _row(scene: str, strategy: str, runs: list[tuple[Cell, Mapping[str, Any]]], 
     reached = [n for n in noi if n is not None]
     row["noi"] = float(np.mean(reached)) if reached else None
     row["noi_reached"] = len(reached)
+    row["noi_median"] = _median_of_reached(noi)
+    # the robot's time to the same level (scan included): seconds of motion by the
+    # simulator's clock plus the computing the arm waits on (docs/metrics.md)
+    row["robot_s_0.9"] = _median_of_reached(
+        [robot_time_to(m.get("curve", []), key, 0.9) for _, m in runs])
+    # each class's first label: shown on its object one interaction later, pooled
+    firsts = [f for _, m in runs for f in (m.get("first_label") or {}).values() if f]
+    scored = sum(f["n"] for f in firsts)
+    row["first_label_shown"] = sum(f["shown"] for f in firsts) / scored if scored else None
+    row["first_labels"] = scored
     row["false_confidence"] = row["heldout"] = None
     if field_map:
         row["false_confidence"], _ = _mean_std([m.get("false_confidence") for _, m in runs])
@@ -129,6 +139,15 @@ def _row(scene: str, strategy: str, runs: list[tuple[Cell, Mapping[str, Any]]], 
     return row
 
 
+def _median_of_reached(values: list[float | None]) -> float | None:
+    """The median with a run that never got there (None) counted as later than any; None
+    where half the runs or more never got there."""
+    if not values:
+        return None
+    median = float(np.median([np.inf if v is None else v for v in values]))
+    return median if np.isfinite(median) else None
+
+
 def _head(metrics: Mapping[str, Any]) -> str:
     return next(iter(metrics.get("heads") or {"": None}))
 
@@ -144,27 +163,35 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     family's row gives its mean with the 95 % interval in brackets (the others: ± std)."""
     swept = sorted({k for r in rows for k in r.get("settings") or {}})
     lines = ["| scene | mode | strategy | " + "".join(f"{k} | " for k in swept)
-             + "seeds | metric | final | @10 | @20 | NoI@0.9 "
-             "| false conf. | held-out | readings right | interactions | failed/run "
-             "| knocks/run | collisions/run | wall s |",
+             + "seeds | metric | final | @10 | @20 | NoI@0.9 | robot s to 0.9 "
+             "| first label shown | false conf. | held-out | readings right | interactions "
+             "| failed/run | knocks/run | collisions/run | wall s |",
              "| --- | --- | --- | " + "--- | " * len(swept)
              + "--- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- "
-             "| --- | --- | --- | --- |"]
+             "| --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         noi = (f"{r['noi']:.1f} ({r['noi_reached']}/{r['seeds']})" if r["noi"] is not None
                else f"- (0/{r['seeds']})")
+        if r.get("noi_median") is not None:
+            noi += f", median {r['noi_median']:g}"
         values = "".join(f"{(r.get('settings') or {}).get(k, '-')} | " for k in swept)
         runs = f"{r['seeds']} ({r['scenes']} scenes)" if "scenes" in r else f"{r['seeds']}"
         lines.append(
             f"| {r['scene']} | {r['mode']} | {r['strategy']} | {values}{runs} | "
             f"{r['metric']} | "
             f"{_spread(r, 'final')} | {_spread(r, 'at_10')} | {_spread(r, 'at_20')} | {noi} | "
+            f"{_fmt(r.get('robot_s_0.9'), digits=0)} | {_first_shown(r)} | "
             f"{_fmt(r['false_confidence'])} | {_fmt(r['heldout'])} | "
             f"{_fmt(r.get('readings_right'))} | {_fmt(r['interactions'], digits=1)} | "
             f"{_fmt(r.get('failed'), digits=1)} | "
             f"{_fmt(r.get('contacts'), digits=1)} | {_fmt(r.get('collisions'), digits=1)} | "
             f"{_fmt(r['wall_s'], digits=0)} |")
     return "\n".join(lines)
+
+
+def _first_shown(row: Mapping[str, Any]) -> str:
+    share = row.get("first_label_shown")
+    return "-" if share is None else f"{share:.0%} of {row['first_labels']}"
 
 
 def _spread(row: Mapping[str, Any], key: str) -> str:
@@ -324,7 +351,8 @@ def force_markdown(force: Mapping[str, Any]) -> str:
 
 
 def curves_png(results: Mapping[Cell, Mapping[str, Any]], scene: str) -> bytes | None:
-    """mIoU and false confidence against interactions, mean and spread over seeds."""
+    """mIoU and false confidence against interactions, mean and spread over seeds; and,
+    where the records keep robot time, each run's mIoU against it."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -333,28 +361,39 @@ def curves_png(results: Mapping[Cell, Mapping[str, Any]], scene: str) -> bytes |
     runs = {c: m for c, m in results.items() if c.scene == scene}
     if not runs or not any("miou" in m for m in runs.values()):
         return None
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-    for strategy, settings in sorted({(c.strategy, c.settings) for c in runs}):
+    timed = any("robot_s" in p for m in runs.values() for p in m.get("curve", []))
+    fig, axes = plt.subplots(1, 3 if timed else 2, figsize=(15 if timed else 10, 3.6))
+    for colour, (strategy, settings) in enumerate(
+            sorted({(c.strategy, c.settings) for c in runs})):
         curves = [m.get("curve", []) for c, m in runs.items()
                   if (c.strategy, c.settings) == (strategy, settings)]
         label = strategy + (" [" + ", ".join(f"{k}={v}" for k, v in settings) + "]"
                             if settings else "")
         top = max((p["interactions"] for curve in curves for p in curve), default=0)
         xs = np.arange(top + 1)
-        for ax, key in zip(axes, ("miou", "false_confidence"), strict=True):
+        for ax, key in zip(axes[:2], ("miou", "false_confidence"), strict=True):
             values = np.array([[np.nan if (v := at(curve, key, int(x))) is None else v
                                 for x in xs] for curve in curves])
             with warnings.catch_warnings():  # steps no run reached stay empty
                 warnings.simplefilter("ignore", RuntimeWarning)
                 mean, std = np.nanmean(values, 0), np.nanstd(values, 0)
-            ax.plot(xs, mean, label=label)
-            ax.fill_between(xs, mean - std, mean + std, alpha=0.2)
-    for ax, title in zip(axes, ("mIoU", "false confidence"), strict=True):
+            ax.plot(xs, mean, label=label, color=f"C{colour}")
+            ax.fill_between(xs, mean - std, mean + std, alpha=0.2, color=f"C{colour}")
+        if timed:  # one line per run: seeds do not share their robot times
+            for k, curve in enumerate(curves):
+                points = [p for p in curve if "robot_s" in p and p.get("miou") is not None]
+                axes[2].plot([p["robot_s"] / 60 for p in points],
+                             [p["miou"] for p in points], color=f"C{colour}", lw=1,
+                             label=label if k == 0 else None)
+    titles = ("mIoU", "false confidence", "mIoU against robot time")
+    for ax, title in zip(axes, titles, strict=False):
         ax.set_title(f"{scene}: {title}")
         ax.set_xlabel("interactions")
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3)
         ax.legend()
+    if timed:
+        axes[2].set_xlabel("robot minutes (motion by the simulator's clock + computing)")
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=100)

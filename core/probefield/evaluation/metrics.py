@@ -82,11 +82,26 @@ def continuous_errors(predicted: NDArray, truth: NDArray) -> dict[str, float]:
     return {"l1": float(error.mean()), "relative_error": relative}
 
 
-def interactions_to(curve: Sequence[Mapping[str, float]], key: str, level: float
-                    ) -> int | None:
-    """NoI@level: the first interaction count whose `key` reaches `level` (None: never)."""
+def first_reaching(curve: Sequence[Mapping[str, float]], key: str, level: float
+                   ) -> Mapping[str, float] | None:
+    """The first curve point whose `key` reaches `level` (None: never)."""
     for point in curve:
         value = point.get(key)
         if value is not None and np.isfinite(value) and value >= level:
-            return int(point["interactions"])
+            return point
     return None
+
+
+def interactions_to(curve: Sequence[Mapping[str, float]], key: str, level: float
+                    ) -> int | None:
+    """NoI@level: the first interaction count whose `key` reaches `level` (None: never)."""
+    point = first_reaching(curve, key, level)
+    return None if point is None else int(point["interactions"])
+
+
+def robot_time_to(curve: Sequence[Mapping[str, float]], key: str, level: float
+                  ) -> float | None:
+    """Robot seconds (`RunState.robot_s`, scan included) until `key` first reaches `level`
+    (None: never, or a record from before robot time was kept)."""
+    point = first_reaching(curve, key, level)
+    return None if point is None or "robot_s" not in point else float(point["robot_s"])

@@ -117,6 +117,7 @@ class Experimenter:
             first_view_only=config.selection.views == "first"
             or any(m.strategy.single_view for m in self.modes))
         simulator = simulator_of(backend)  # what only a simulator gives, checked once
+        self.state.motion_clock = simulator.sim_time if simulator is not None else None
         kinematics, world = planning_models(backend, scene)
         self.robot = PlannedRobot(backend, kinematics, world,
                                   workspace=(scene.robot.workspace_low,
@@ -147,7 +148,7 @@ class Experimenter:
 
     def run(self, *, resume: bool = False) -> dict[str, Any]:
         state = self.state
-        state.started = time.perf_counter()
+        state.start_clocks()
         loaded_weights = False
         if resume:
             state.entries, loaded_weights = self.book.load_previous(state)

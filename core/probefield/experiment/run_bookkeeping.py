@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from probefield.evaluation.first_label import first_labels, score_pending
 from probefield.evaluation.scoring import score_heldout, score_view
 from probefield.evaluation.segment_baseline import propagated_scores
 from probefield.experiment.active_mode import ActiveMode
@@ -76,6 +77,7 @@ class RunBook:
             self.trainer.optimiser.load_state_dict(checkpoint["optimiser"])
         previous = self.record.metrics() or {}
         state.previous_wall_s = float(previous.get("wall_s") or 0.0)
+        state.previous_motion_s = float(previous.get("motion_s") or 0.0)
         # phase times add up over the sessions of a run, like wall_s
         state.phase_s.update({k: float(v) for k, v in previous.get("phase_s", {}).items()})
         # the JSONL is the truth: each line carries the metrics after its interaction
@@ -93,7 +95,8 @@ class RunBook:
         """The metrics now, and the interaction view's maps they were scored on (None
         without ground truth), which the interaction's images reuse. `latest`: the
         interaction not yet in `state.entries` whose reading a propagating strategy counts."""
-        point: dict[str, Any] = {"interactions": interactions, "wall_s": state.wall_s()}
+        point: dict[str, Any] = {"interactions": interactions, "wall_s": state.wall_s(),
+                                 "robot_s": state.robot_s()}
         view = state.views[0]
         if view.truth is None:
             return point, None
@@ -108,6 +111,13 @@ class RunBook:
                     width, state.table.frame_masks(view.frame, view.step(width)),
                     self.renderer.table_classes.get(mode.head.name)))
         alias(point, scores)
+        # a class first labelled by the interaction before: does the map show it there?
+        after = [f for f in first_labels(state.entries, self.trainer.heads,
+                                         self.renderer.table_classes)
+                 if f.index == interactions - 1]
+        for head, values in score_pending(after, maps, self.scene, self.trainer.heads,
+                                          width).items():
+            point[f"{head}.first_label_iou"] = values[0]
         return point, maps
 
     def save_checkpoint(self, state: RunState) -> None:
@@ -127,7 +137,10 @@ class RunBook:
             "successes": sum(1 for e in state.entries if e.success),
             "failures": dict(state.failures), "rescans": state.rescans,
             "wall_s": state.wall_s(), "phase_s": dict(state.phase_s),
+            "robot_s": state.robot_s(),
         }
+        if state.motion_s() is not None:
+            run["motion_s"] = state.motion_s()
         if state.failing_mode is not None:
             run["failing_mode"] = state.failing_mode
         if state.stuck is not None:

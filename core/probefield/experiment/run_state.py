@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -25,6 +25,10 @@ from probefield.record.interaction import Interaction
 #: (Ctrl-C), `error`.
 RunStatus = Literal["running", "finished", "confident", "no_target", "aborted", "stuck",
                     "mode_failing", "interrupted", "error"]
+
+
+#: The phases (`RunState.phase_s`) of computing a real arm would stand still for.
+WAITED_ON = ("train", "select", "mesh")
 
 
 @dataclass
@@ -49,6 +53,11 @@ class RunState:
     #: Wall seconds of earlier sessions of this run (`--resume`), and this one's start.
     previous_wall_s: float = 0.0
     started: float = field(default_factory=time.perf_counter)
+    #: The simulator's clock (None on a real arm), where it stood when this session
+    #: started, and the simulated seconds of earlier sessions: the arm's motion time.
+    motion_clock: Callable[[], float] | None = None
+    motion_started: float = 0.0
+    previous_motion_s: float = 0.0
     heldout: dict[str, Any] | None = None
     #: With status `mode_failing`: the mode whose parts kept raising.
     failing_mode: str | None = None
@@ -61,6 +70,27 @@ class RunState:
 
     def wall_s(self) -> float:
         return self.previous_wall_s + time.perf_counter() - self.started
+
+    def start_clocks(self) -> None:
+        self.started = time.perf_counter()
+        if self.motion_clock is not None:
+            self.motion_started = self.motion_clock()
+
+    def motion_s(self) -> float | None:
+        """Simulated seconds the arm has spent moving (None on a real arm)."""
+        if self.motion_clock is None:
+            return None
+        return self.previous_motion_s + self.motion_clock() - self.motion_started
+
+    def robot_s(self) -> float:
+        """What the run has cost a real arm so far. On one, its wall time. In the simulator,
+        which steps faster or slower than real time, the motion by the simulator's clock
+        plus the computing the arm waits on (fitting, selecting, training, meshing) by the
+        wall clock; the training that runs while the arm moves is free, as on the arm."""
+        motion = self.motion_s()
+        if motion is None:
+            return self.wall_s()
+        return motion + sum(self.phase_s[p] for p in WAITED_ON)
 
     def done(self, count_failed: bool) -> int:
         """Interactions that count towards the run's budget."""

@@ -111,9 +111,11 @@ def write_report(root: str | Path, out: str | Path | None = None) -> Path:
              ".detail{font-size:12px;max-width:40em}</style></head><body>",
              f"<h1>{html.escape(title)}</h1>"]
     summary = {k: metrics[k] for k in ("status", "interactions", "successes", "wall_s",
-                                       "rescans", "miou", "false_confidence", "l1",
+                                       "robot_s", "rescans", "miou", "false_confidence", "l1",
                                        "relative_error") if k in metrics}
     summary.update({f"noi@0.9 {h}": v for h, v in (metrics.get("noi_0.9") or {}).items()})
+    summary.update({f"robot s to 0.9 {h}": v
+                    for h, v in (metrics.get("robot_s_0.9") or {}).items()})
     summary.update({f"held-out {k}": v for k, v in (metrics.get("heldout") or {}).items()})
     parts.append("<table>" + "".join(f"<tr><th>{html.escape(str(k))}</th><td>{_fmt(v)}</td></tr>"
                                      for k, v in summary.items()) + "</table>")

@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from probefield.evaluation.metrics import interactions_to
+from probefield.evaluation.first_label import summary as first_label_summary
+from probefield.evaluation.metrics import interactions_to, robot_time_to
 from probefield.evaluation.scoring import truth_for_head
 from probefield.field.geometry import colour_mesh
 from probefield.field.heads import HeadSpec
@@ -48,6 +49,11 @@ def run_metrics(run: Mapping[str, Any], curve: Sequence[Mapping[str, Any]],
                         if k.startswith(f"{h}.")} for h in heads}
     out["noi_0.9"] = {h: interactions_to(curve, f"{h}.miou", 0.9)
                       for h, spec in heads.items() if spec.kind == "categorical"}
+    out["robot_s_0.9"] = {h: robot_time_to(curve, f"{h}.miou", 0.9)
+                          for h, spec in heads.items() if spec.kind == "categorical"}
+    out["first_label"] = {h: first_label_summary(p[f"{h}.first_label_iou"] for p in curve
+                                                 if f"{h}.first_label_iou" in p)
+                          for h, spec in heads.items() if spec.kind == "categorical"}
     if heldout:
         out["heldout"] = dict(heldout)
     out["curve"] = list(curve)
