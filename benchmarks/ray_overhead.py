@@ -29,6 +29,8 @@ GRID = ["--scenes", "rigidity-mix,material-objects", "--strategies", "entropy,ra
 #: What must agree between the executors: every score of a cell, not its clock.
 SCORES = ("status", "interactions", "miou", "false_confidence", "heldout")
 BAR = 0.10
+#: A curve point's clocks, which hold wall seconds and so differ between any two runs.
+CLOCKS = ("wall_s", "robot_s")
 
 
 def scores(out: Path) -> dict[str, dict]:
@@ -37,7 +39,7 @@ def scores(out: Path) -> dict[str, dict]:
         metrics = json.loads(path.read_text())
         cells[path.parent.name] = {k: metrics.get(k) for k in SCORES}
         cells[path.parent.name]["curve"] = [
-            {k: v for k, v in p.items() if k != "wall_s"} for p in metrics.get("curve", [])]
+            {k: v for k, v in p.items() if k not in CLOCKS} for p in metrics.get("curve", [])]
     return cells
 
 

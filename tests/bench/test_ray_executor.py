@@ -16,12 +16,13 @@ TINY = ["bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds", 
 
 
 def _cells(out) -> dict[str, dict]:
-    """Each cell's scores, the curve's included, without its clock (`wall_s`)."""
+    """Each cell's scores, the curve's included, without its clocks (`wall_s`, and
+    `robot_s`, which holds the wall seconds of training)."""
     keep = ("status", "interactions", "miou", "curve", "false_confidence", "heldout")
     cells = {}
     for path in sorted((out / "runs").glob("*/metrics.json")):
         metrics = {k: v for k, v in json.loads(path.read_text()).items() if k in keep}
-        metrics["curve"] = [{k: v for k, v in point.items() if k != "wall_s"}
+        metrics["curve"] = [{k: v for k, v in point.items() if k not in ("wall_s", "robot_s")}
                             for point in metrics.get("curve", [])]
         cells[path.parent.name] = metrics
     return cells
