@@ -19,6 +19,7 @@ the other on an otherwise idle machine; `--order` swaps them.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import socket
 import statistics
@@ -84,15 +85,13 @@ class ProtocolClient:
     def _read(self) -> None:
         from websockets.exceptions import ConnectionClosed
 
-        try:
+        with contextlib.suppress(ConnectionClosed):  # the run ended and closed it
             for message in self.connection:
                 self.messages += 1
                 self.bytes += len(message)
                 self._count_kinds(message)
                 if self.delay_s:
                     time.sleep(self.delay_s)
-        except ConnectionClosed:
-            pass
 
     def _count_kinds(self, message: bytes) -> None:
         """What the window carried, by message type: its header gives the sizes of the
