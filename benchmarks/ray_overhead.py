@@ -23,14 +23,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from probefield.experiment.run_state import CURVE_CLOCKS
+
 GRID = ["--scenes", "rigidity-mix,material-objects", "--strategies", "entropy,random",
         "--seeds", "1", "--interactions", "10", "--workers", "2", "--no-force",
         "--baseline-on", ""]
 #: What must agree between the executors: every score of a cell, not its clock.
 SCORES = ("status", "interactions", "miou", "false_confidence", "heldout")
 BAR = 0.10
-#: A curve point's clocks, which hold wall seconds and so differ between any two runs.
-CLOCKS = ("wall_s", "robot_s")
 
 
 def scores(out: Path) -> dict[str, dict]:
@@ -39,7 +39,7 @@ def scores(out: Path) -> dict[str, dict]:
         metrics = json.loads(path.read_text())
         cells[path.parent.name] = {k: metrics.get(k) for k in SCORES}
         cells[path.parent.name]["curve"] = [
-            {k: v for k, v in p.items() if k not in CLOCKS} for p in metrics.get("curve", [])]
+            {k: v for k, v in p.items() if k not in CURVE_CLOCKS} for p in metrics.get("curve", [])]
     return cells
 
 

@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from probefield.bench.executors import RECORD, _archive, _unpack, cell_task
+from probefield.experiment.run_state import CURVE_CLOCKS
 
 TINY = ["bench", "--scenes", "tiny-test", "--strategies", "entropy", "--seeds", "2",
         "--interactions", "1", "--geometry-s", "4", "--train-s", "0.2", "--no-force",
@@ -22,7 +23,7 @@ def _cells(out) -> dict[str, dict]:
     cells = {}
     for path in sorted((out / "runs").glob("*/metrics.json")):
         metrics = {k: v for k, v in json.loads(path.read_text()).items() if k in keep}
-        metrics["curve"] = [{k: v for k, v in point.items() if k not in ("wall_s", "robot_s")}
+        metrics["curve"] = [{k: v for k, v in point.items() if k not in CURVE_CLOCKS}
                             for point in metrics.get("curve", [])]
         cells[path.parent.name] = metrics
     return cells

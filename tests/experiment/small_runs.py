@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from probefield.experiment.run_state import CURVE_CLOCKS
+
 #: A run small enough for the default suite: a few interactions, seconds of training,
 #: counted in steps so that a busy CI machine trains these runs as much as an idle one.
 SMALL = {
@@ -28,8 +30,8 @@ def small_run(out: Path, on_event: Any = None, **overrides: Any) -> tuple[dict, 
 PINNED = Path(__file__).parent / "data" / "pinned_small_run.json"
 
 
-#: A curve point's clocks: they hold wall seconds, which no two runs share.
-CLOCKS = ("wall_s", "robot_s")
+#: What two runs of one seed never share (wall seconds), left out of the comparisons.
+CLOCKS = CURVE_CLOCKS
 
 
 def pinned_view(root: Path) -> dict[str, Any]:

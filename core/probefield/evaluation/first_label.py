@@ -96,13 +96,3 @@ def summary(scores: Iterable[float]) -> dict[str, Any]:
     return {"n": len(values), "shown": shown,
             "share": shown / len(values) if values else None, "iou": values}
 
-
-def score_pending(pending: list[FirstLabel], maps: ViewMaps, scene: Scene,
-                  heads: Mapping[str, HeadSpec], width: int) -> dict[str, list[float]]:
-    """Score first labels on `maps` (the map one interaction after each): {head: [IoU]}."""
-    out: dict[str, list[float]] = {}
-    for label in pending:
-        iou = object_iou(maps, scene, heads[label.head], width, label)
-        if iou is not None:
-            out.setdefault(label.head, []).append(iou)
-    return out

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from probefield.evaluation.first_label import first_labels, score_pending
+from probefield.evaluation.first_label import first_labels, object_iou
 from probefield.evaluation.scoring import score_heldout, score_view
 from probefield.evaluation.segment_baseline import propagated_scores
 from probefield.experiment.active_mode import ActiveMode
@@ -112,12 +112,13 @@ class RunBook:
                     self.renderer.table_classes.get(mode.head.name)))
         alias(point, scores)
         # a class first labelled by the interaction before: does the map show it there?
-        after = [f for f in first_labels(state.entries, self.trainer.heads,
-                                         self.renderer.table_classes)
-                 if f.index == interactions - 1]
-        for head, values in score_pending(after, maps, self.scene, self.trainer.heads,
-                                          width).items():
-            point[f"{head}.first_label_iou"] = values[0]
+        for label in first_labels(state.entries, self.trainer.heads,
+                                  self.renderer.table_classes):
+            if label.index == interactions - 1:
+                iou = object_iou(maps, self.scene, self.trainer.heads[label.head], width,
+                                 label)
+                if iou is not None:
+                    point[f"{label.head}.first_label_iou"] = iou
         return point, maps
 
     def save_checkpoint(self, state: RunState) -> None:

@@ -27,6 +27,9 @@ RunStatus = Literal["running", "finished", "confident", "no_target", "aborted", 
                     "mode_failing", "interrupted", "error"]
 
 
+#: A curve point's clocks: they hold wall seconds, so no two runs share them (comparisons
+#: of records leave them out).
+CURVE_CLOCKS = ("wall_s", "robot_s")
 #: The phases (`RunState.phase_s`) of computing a real arm would stand still for.
 WAITED_ON = ("train", "select", "mesh")
 

@@ -32,7 +32,7 @@ log = logging.getLogger(__name__)
 #: Updates waiting for the worker; beyond this the oldest goes.
 QUEUE_SIZE = 32
 #: Marching-cubes cells along the workspace's longest side for the live mesh (coarser
-#: than the record's 64: it is redone after every interaction, on the run's CPU).
+#: than the record's 64: it is redone after every interaction).
 LIVE_RESOLUTION = 48
 #: The worker thread's niceness (it only talks to viser; the meshing is a process).
 WORKER_NICE = 10
@@ -45,7 +45,7 @@ class LiveViewer(RunObserver):
 
     def __init__(self, config: RunConfig, port: int = 8080, host: str = "127.0.0.1",
                  resolution: int = LIVE_RESOLUTION) -> None:
-        self.config, self.resolution = config, resolution
+        self.config = config
         self.scene = ViewerScene(port, host, title=f"probefield run: {config.scene}")
         self.specs = empty_field(config).specs
         self.plots = reading_plots(config)
