@@ -255,6 +255,38 @@ def test_a_press_the_arm_cannot_resolve_is_rigid_by_its_lower_bound() -> None:
             _stalled_press(settings))
 
 
+def _tipping_press() -> Trace:
+    """A press on a light rigid object that tips away (the shape of a generated rigidity
+    scene's 68 g mesh, pressed near its rim): the force climbs to ~2.4 N, holds while the
+    object rolls, falls back as it slips off, and the tip then stalls on the table."""
+    rng = np.random.default_rng(3)
+    x = np.concatenate([np.linspace(0.0, 0.026, 1300), np.linspace(0.026, 0.0285, 150),
+                        np.linspace(0.0285, 0.036, 400), np.linspace(0.036, 0.0535, 800),
+                        np.full(700, 0.0535)])
+    f = np.concatenate([np.zeros(1300), np.linspace(0.0, 2.4, 150), np.full(400, 2.1),
+                        np.linspace(0.3, 0.0, 800), np.linspace(0.0, 14.5, 700)])
+    trace = Trace(mode="poke")
+    trace.add("displacement", x + rng.normal(0.0, 2e-6, x.size), "m")
+    trace.add("force", f + rng.normal(0.0, 0.02, f.size), "N")
+    trace.add("time", np.arange(x.size) * 2e-3, "s")
+    trace.meta.update(standoff=STANDOFF, stop_reason="force_limit")
+    return trace
+
+
+def test_a_press_on_an_object_that_tips_away_is_no_reading() -> None:
+    # the line through plateau, fall and stall is no stiffness: it read a rigid object soft
+    old = RigidityConverter(PokeSettings(min_r2=0.0)).convert(_tipping_press())
+    assert label_name(int(old.value)) == "soft" and old.detail["r2"] < 0.5
+    with pytest.raises(InvalidReading, match="slid or tipped"):
+        RigidityConverter(PokeSettings()).convert(_tipping_press())
+
+
+def test_a_noisy_spring_press_still_reads() -> None:
+    # R^2 stays far above min_r2 for a linear spring under ten times the sensor noise
+    label = RigidityConverter(PokeSettings()).convert(press_trace(300.0, noise=0.5))
+    assert label_name(int(label.value)) == "soft"
+
+
 def test_a_resolvable_press_is_fitted_not_bounded() -> None:
     label = RigidityConverter(PokeSettings()).convert(press_trace(300.0))
     assert label.detail["lower_bound"] is False and label_name(int(label.value)) == "soft"

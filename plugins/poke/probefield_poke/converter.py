@@ -90,6 +90,12 @@ class RigidityConverter:
             min_fit_samples=s.min_fit_samples,
             position_resolution=s.position_resolution,
         )
+        if not fit.lower_bound and fit.r2 < s.min_r2:
+            raise InvalidReading(
+                f"the press is not a spring: R^2 {fit.r2:.2f} of its contact line is under "
+                f"min_r2 {s.min_r2} (peak {fit.peak_force_n:.2f} N); the surface most likely "
+                "slid or tipped away under the tip"
+            )
         name, log_margin = classify(fit.slope_n_per_m, self.thresholds)
         confidence = fit_confidence(fit, log_margin)
         log.debug(

@@ -65,6 +65,15 @@ class PokeSettings(BaseModel):
     min_fit_samples: int = Field(
         4, ge=3, description="Contact samples needed to fit a slope at all."
     )
+    min_r2: float = Field(
+        0.5, ge=0.0, lt=1.0,
+        description="Least R^2 of the contact line for a press to count as a reading. A "
+        "light free object that slides or tips away under the tip builds a force plateau "
+        "that then falls or jumps to the table's; the line through that is no stiffness, "
+        "and its slope reads soft. Generated rigidity scenes (851 presses): of 24 presses "
+        "under R^2 0.5, 21 read a rigid object soft; none fell between 0.5 and 0.7; above "
+        "0.7 the class was right but for springs within 10 % of the threshold. 0: keep all.",
+    )
     position_resolution: float = Field(
         1e-4, ge=0.0,
         description="Travel (m) during contact below which the tool's measured position "
