@@ -3,10 +3,18 @@
 A family's map can only be as right as its labels: this prints, per family (or public
 scene) and strategy, how many readings were right, away from boundaries and in all, and the
 commonest confusions (truth -> label, with their mean confidence), and for pokes on springs
-near the 1000 N/m threshold the measured slope against the declared stiffness. It reads
-the bench's run records (OUT/runs/*/interactions.jsonl) and the scenes they name.
+near the 1000 N/m threshold the measured slope against the declared stiffness, and for
+spectrometer readings away from boundaries the gain the spot delivered (mean NIR
+reflectance over the true material's base curve: 1 is a flat top filling the spot at the
+nominal standoff). It reads the bench's run records (OUT/runs/*/interactions.jsonl) and the
+scenes they name.
 
-    python benchmarks/bench_readings.py bench/families [--json FILE]
+With `--relabel` every spectrometer reading is labelled again from its recorded raw counts
+by the spectro converter installed now, so a change of calibration or classifier is scored
+on the very readings a bench took (the loop's later choices, which the new labels would
+have changed, are not replayed).
+
+    python benchmarks/bench_readings.py bench/families [--relabel] [--json FILE]
 """
 
 from __future__ import annotations
@@ -21,6 +29,11 @@ import numpy as np
 import yaml
 
 from probefield.scenes.loading import load_scene
+from probefield_sdk import Trace
+from probefield_spectro.calibration_data import read_calibration_csv, shipped_csv
+from probefield_spectro.classifier import NIR_FROM
+from probefield_spectro.converter import MaterialConverter
+from probefield_spectro.reflectance import known_materials, reflectance
 
 
 def scene_name(config: dict[str, Any]) -> str:
@@ -32,10 +45,39 @@ def family(scene: str) -> str:
     return ":".join(parts[:2]) if scene.startswith("gen:") else scene
 
 
-def summarise(out: Path) -> dict[str, Any]:
+class SpectroReadings:
+    """Relabels recorded spectrometer traces and measures the gain each delivered."""
+
+    def __init__(self, relabel: bool) -> None:
+        self.converter = MaterialConverter() if relabel else None
+        calibration = read_calibration_csv(shipped_csv())
+        self.dark = np.asarray(calibration.dark, dtype=float)
+        self.span = np.maximum(np.asarray(calibration.white, dtype=float) - self.dark, 1e-9)
+
+    def counts(self, record: Path, entry: dict[str, Any]) -> np.ndarray | None:
+        if entry.get("mode") != "spectro" or not entry.get("trace_file"):
+            return None
+        with np.load(record / entry["trace_file"]) as trace:
+            return np.asarray(trace["counts"], dtype=float)
+
+    def label(self, counts: np.ndarray) -> dict[str, Any]:
+        assert self.converter is not None
+        trace = Trace(mode="spectro")
+        trace.add("counts", counts, "counts")
+        label = self.converter.convert(trace)
+        return {"name": label.detail["material"], "confidence": float(label.confidence)}
+
+    def gain(self, counts: np.ndarray, truth: str) -> float:
+        level = ((counts.mean(axis=0) - self.dark) / self.span)[NIR_FROM:].mean()
+        return float(level / reflectance(truth)[NIR_FROM:].mean())
+
+
+def summarise(out: Path, relabel: bool = False) -> dict[str, Any]:
     groups: dict[tuple[str, str], dict[str, Any]] = defaultdict(
         lambda: {"readings": 0, "right": 0, "interior": 0, "interior_right": 0,
-                 "confusions": Counter(), "confidence": defaultdict(list), "springs": []})
+                 "confusions": Counter(), "confidence": defaultdict(list), "springs": [],
+                 "gains": defaultdict(list)})
+    spectro = SpectroReadings(relabel)
     for record in sorted((out / "runs").iterdir()):
         config_path = record / "config.yaml"
         lines = record / "interactions.jsonl"
@@ -51,7 +93,13 @@ def summarise(out: Path) -> dict[str, Any]:
             if not entry.get("success") or label is None or truth is None \
                     or isinstance(truth, float):
                 continue
+            counts = spectro.counts(record, entry)
+            if counts is not None and relabel:
+                label = spectro.label(counts)
             right = label["name"] == truth
+            if counts is not None and entry.get("truth_interior") \
+                    and truth in known_materials():
+                group["gains"][truth].append(spectro.gain(counts, truth))
             group["readings"] += 1
             group["right"] += right
             if entry.get("truth_interior"):
@@ -100,15 +148,20 @@ def _row(g: dict[str, Any]) -> dict[str, Any]:
         "near_threshold_springs": [
             {"declared_n_per_m": round(k, 1), "measured_n_per_m": round(s, 1),
              "read": read, "truth": truth} for k, s, read, truth in g["springs"]],
+        "spectro_gain_5_50_95": {
+            material: [round(float(v), 3) for v in np.percentile(gains, [5, 50, 95])]
+            for material, gains in sorted(g["gains"].items())},
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("bench", type=Path, help="a finished bench's --out folder")
+    parser.add_argument("--relabel", action="store_true",
+                        help="label spectrometer readings again with the installed converter")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
-    rows = summarise(args.bench)
+    rows = summarise(args.bench, args.relabel)
     for name, row in rows.items():
         print(f"{name}: {row['right']} of {row['readings']} readings right "
               f"({row['interior_right']} of {row['interior_readings']} away from boundaries)")
@@ -120,9 +173,11 @@ def main() -> None:
             wrong = sum(s["read"] != s["truth"] for s in springs)
             print(f"    pokes on springs of 700-1500 N/m: {len(springs)}, measured/declared "
                   f"median {np.median(ratios):.2f}, {wrong} on the wrong side of 1000 N/m")
+        for material, (low, mid, high) in row["spectro_gain_5_50_95"].items():
+            print(f"    spectro gain on {material} (5/50/95 %): {low} / {mid} / {high}")
     if args.json is not None:
-        args.json.write_text(json.dumps({"bench": str(args.bench), "groups": rows},
-                                        indent=1) + "\n")
+        args.json.write_text(json.dumps({"bench": str(args.bench), "relabel": args.relabel,
+                                         "groups": rows}, indent=1) + "\n")
         print(f"wrote {args.json}")
 
 

@@ -31,7 +31,16 @@ SEED = 20221130
 #: (swatches alone; docs/simulation.md).
 READINGS_PER_MATERIAL = 300
 READINGS_PER_REFERENCE = 10
-GAIN_RANGE = (0.8, 1.2)
+#: Gains the swatches are read at (1: a flat top filling the spot at the nominal standoff).
+#: The honest simulator's readings in the loop deliver far less than the nominal gain as
+#: often as not: the 4 cm spot at 5.5 cm overhangs small and curved tops (the table under
+#: them is 5-10 cm further and reads dim), and standoff and tilt follow the map's estimate
+#: of the surface. Over the generated material and laundry families (seeds 0-9, interior
+#: readings, per material and strategy) the delivered gain had a median of 0.74-0.99, a 5th
+#: percentile of 0.39-0.73 and a 95th of 0.94-1.39. Calibrated at 0.8-1.2 only, the
+#: classifier took every dim reading of a neutral material for the grey table (wood, metal
+#: and ceramic read as table 65 times in 300 readings; docs/simulation.md).
+GAIN_RANGE = (0.4, 1.25)
 #: Readings of each material in its own colour (pigment factor 1) besides the swatches:
 #: the typical sample, which alone the swatches teach too little (white ceramic and cotton
 #: then read as each other or as table).
