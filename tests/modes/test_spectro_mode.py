@@ -88,7 +88,7 @@ def held_out_swatch_readings(material: str, count: int, seed: int) -> np.ndarray
 
 
 def test_readings_of_unseen_colours_are_classified_as_their_material() -> None:
-    """The held-out figure docs/simulation.md reports: about 94 % over all materials.
+    """The held-out figure docs/simulation.md reports: about 95 % over all materials.
     White ceramic is the hardest: its dyes move the visible bands, and its NIR differs
     from cotton's by a few percent of slope."""
     model = MaterialConverter().model

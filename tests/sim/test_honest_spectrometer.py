@@ -84,13 +84,10 @@ def test_spots_moved_across_a_boundary_read_with_less_confidence_than_the_object
     # centre on the edge; the ring's spots 1 cm inside, 1 cm outside and two along it
     mixed = [converter.convert(dithered([0.5, 0.85, 0.5, 0.15, 0.5], wood, seed))
              for seed in range(10)]
-    # the label is the target spot's single reading: one in ten may go astray (calibrated
-    # at gains 0.4-1.25, a full-gain wood reading sits nearer bright materials)
-    assert sum(label.detail["material"] == "wood" for label in pure) >= 9
-    assert np.mean([p.detail["agreement"] for p in pure]) > 0.9
-    # measured: 0.58 against 0.76 (0.56 against 0.87 before the calibration's gains
-    # widened to 0.4-1.25)
-    assert np.mean([m.confidence for m in mixed]) < np.mean([p.confidence for p in pure]) - 0.15
+    assert all(label.detail["material"] == "wood" for label in pure)
+    assert np.mean([p.detail["agreement"] for p in pure]) > 0.95
+    # measured: 0.58 against 0.91
+    assert np.mean([m.confidence for m in mixed]) < np.mean([p.confidence for p in pure]) - 0.2
 
 
 @pytest.mark.parametrize("name", ["wood-block", "cardboard-box"])
@@ -113,8 +110,8 @@ def test_a_dithered_reading_at_an_edge_keeps_the_objects_class(objects, registry
     assert labels["centre"].detail["material"] == obj.material
     # 4 mm inside the edge the spots, 4 cm across and moved 1 cm, still read mostly the top
     # and the table beside it dimly: the label stays the object's, no surer than at the
-    # centre (wood-block 0.85 -> 0.84, cardboard-box 0.91 -> 0.91; on the calibration at
-    # gains 0.8-1.2 the dim table dropped them to 0.70 and 0.82)
+    # centre, less sure by how much of the table the spots take in (wood-block 0.90 ->
+    # 0.75, cardboard-box 0.94 -> 0.94 in one run)
     assert labels["edge"].detail["material"] == obj.material
     assert labels["edge"].confidence <= labels["centre"].confidence + 0.02
 

@@ -1,12 +1,18 @@
 """The material classifier: reference correction, shape and NIR level, scaling, RBF SVM.
 
 Reference correction turns counts into reflectance estimates ((x - dark) / (white - dark));
-L2 normalisation then removes the overall gain, so the SVM sees spectral *shape*, and one
-more feature keeps the log of the mean NIR reflectance. The primitive reads at a fixed
-standoff, so that level is known to within tilt, finish and standoff error (which the
-calibration's spread of gains teaches); without it the neutral materials (metal, the grey
-table, ceramic, cotton), whose visible bands follow their dye, differ only by the few
-percent of their NIR shape. Probabilities come from `CalibratedClassifierCV` (sigmoid), not
+L2 normalisation then removes the overall gain, so the SVM sees spectral *shape*; the
+steps of the log reflectance from band to band are a second view of that shape, one that
+neither gain nor dye moves much (a gain is a constant in log and cancels; a dye is a
+smooth factor across the visible, so it shifts each step a little, while the material's
+own features, a brightener's bump or aluminium's dip, are sharp steps); and one more
+feature keeps the log of the mean NIR reflectance. That level is known only to within the
+spot's geometry (the calibration's spread of gains teaches how far); without it the
+neutral materials (metal, the grey table, ceramic, cotton), whose visible bands follow
+their dye, differ only by the few percent of their NIR shape. The log steps took the
+held-out swatches from 93.9 % to 95.3 % and the generated families' recorded readings away
+from boundaries from 91-93 % to 97-99 % (material) and 61-68 % to 90-96 % (laundry;
+docs/simulation.md). Probabilities come from `CalibratedClassifierCV` (sigmoid), not
 `SVC(probability=True)`, which scikit-learn 1.9 deprecates.
 
 Training is deterministic (fixed folds, no shuffling) and takes a few seconds for the
@@ -37,7 +43,7 @@ from probefield_spectro.calibration_data import CalibrationSet, read_calibration
 
 log = logging.getLogger(__name__)
 
-MODEL_FORMAT = 2
+MODEL_FORMAT = 3
 #: Folds of the probability calibration inside one fit.
 CALIBRATION_FOLDS = 3
 SVM_C = 10.0
@@ -71,8 +77,13 @@ class ReferenceCorrection(TransformerMixin, BaseEstimator):
 NIR_FROM = 12
 
 
+#: Floor of the reflectance before its log: a band read at the dark level is no signal.
+LOG_FLOOR = 1e-3
+
+
 class ShapeAndLevel(TransformerMixin, BaseEstimator):
-    """(N, 18) reflectance to (N, 19): the L2-normalised spectrum and log mean NIR level."""
+    """(N, 18) reflectance to (N, 36): the L2-normalised spectrum, the 17 steps of its log
+    from band to band, and the log mean NIR level."""
 
     def fit(self, X: NDArray[np.floating], y: Any = None) -> ShapeAndLevel:
         self.n_features_in_ = np.asarray(X).shape[1]
@@ -81,8 +92,9 @@ class ShapeAndLevel(TransformerMixin, BaseEstimator):
     def transform(self, X: NDArray[np.floating]) -> NDArray[np.float64]:
         X = np.asarray(X, dtype=float)
         shape = X / np.maximum(np.linalg.norm(X, axis=1, keepdims=True), 1e-9)
+        steps = np.diff(np.log(np.maximum(X, LOG_FLOOR)), axis=1)
         level = np.log(np.maximum(X[:, NIR_FROM:].mean(axis=1, keepdims=True), 1e-4))
-        return np.hstack([shape, level])
+        return np.hstack([shape, steps, level])
 
 
 def build_pipeline(dark: NDArray[np.floating], white: NDArray[np.floating]) -> Pipeline:
