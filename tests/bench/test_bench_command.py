@@ -199,7 +199,7 @@ def test_the_table_and_targets_compare_strategies_at_the_same_interaction_counts
     checks = {name: passed for name, passed, _ in targets(list(rows.values()), None, None)}
     assert checks["material-objects: entropy mIoU >= 0.91"] is True
     assert checks["material-objects: entropy above random at 10"] is True
-    assert checks["laundry-pile: entropy mIoU >= 0.89"] is None  # not run: not claimed
+    assert "laundry-pile: entropy mIoU >= 0.89" not in checks  # not benched: no verdict
 
 
 def test_a_run_that_stopped_early_keeps_its_last_value():

@@ -52,3 +52,6 @@ def test_overlapping_intervals_do_not_count_as_entropy_ahead():
                 for n in range(4)}
     verdicts = {name: passed for name, passed, _ in targets(table_rows(results), None, None)}
     assert verdicts["gen:rigidity: entropy above random at 10, 95 % intervals apart"] is False
+    # a bench of generated scenes only has no verdict, not even n/a, on the public scenes
+    assert not any(name.startswith(("rigidity-mix", "material-objects", "laundry-pile"))
+                   for name in verdicts)

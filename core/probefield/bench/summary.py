@@ -220,8 +220,11 @@ def targets(rows: list[dict[str, Any]], force: Mapping[str, Any] | None,
 
 def _grid_targets(rows: list[dict[str, Any]]) -> list[tuple[str, bool | None, str]]:
     by = {(r["scene"], r["strategy"]): r for r in rows}
+    benched = {r["scene"] for r in rows}
     out: list[tuple[str, bool | None, str]] = []
     for scene, bar in MIOU_TARGETS.items():
+        if scene not in benched:  # a bench of other scenes says nothing of this one
+            continue
         row = by.get((scene, "entropy"))
         value = None if row is None else row["final"]
         out.append((f"{scene}: entropy mIoU >= {bar}", None if value is None else value >= bar,
