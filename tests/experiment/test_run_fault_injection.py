@@ -3,6 +3,8 @@ interaction with its reason, its pixel masked, and the run goes on to succeed ag
 
 from __future__ import annotations
 
+from importlib.resources import files
+
 import numpy as np
 import pytest
 from small_runs import IDEAL, SMALL
@@ -36,6 +38,30 @@ def test_a_hang_a_wrong_shape_and_a_raise_mid_motion_are_recorded_and_the_run_go
                 assert np.hypot(*np.subtract(later.pixel, failed.pixel)) > FAILED_RADIUS_PX
     # the arm came back from the raise mid-motion: the next press measured the surface
     assert entries[4].label is not None and entries[4].reading is not None
+
+
+def test_an_object_that_failed_two_readings_is_not_asked_again(tmp_path):
+    """`selection.unreadable_after` (2): two failed readings on one object's top mask that
+    whole top, so the next poke goes to another object. tiny-test with a 640 px camera:
+    at its own 160 px every pixel of its tilted view is a depth step, so it has no
+    surfaces to mask."""
+    text = files("probefield.scenes").joinpath("builtin/tiny-test.yaml").read_text()
+    text = text.replace("  width: 160\n  height: 120\n  fx: 153.75\n  fy: 153.75\n",
+                        "  width: 640\n  height: 480\n  fx: 615\n  fy: 615\n")
+    scene = tmp_path / "tiny-640.yaml"
+    scene.write_text(text.replace("name: tiny-test", "name: tiny-test-640"))
+    _, entries, _ = run_with_faults(tmp_path / "run", "poke",
+                                    {2: "sensor_nan", 3: "sensor_nan"},
+                                    **{**SHORT, "scene": str(scene), "interactions": 4})
+    box = {"soft-box": np.array([0.50, -0.10]), "rigid-box": np.array([0.50, 0.10])}
+
+    def on(entry) -> str:
+        return min(box, key=lambda name: np.linalg.norm(entry.reading_point()[:2] - box[name]))
+
+    assert [e.reason for e in entries[1:3]] == ["invalid_reading"] * 2
+    assert on(entries[1]) == on(entries[2]), "both faults should fall on one box"
+    assert entries[3].rejected.get("unreadable", 0) > 0
+    assert on(entries[3]) != on(entries[1])
 
 
 @pytest.mark.slow

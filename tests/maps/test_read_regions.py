@@ -1,5 +1,8 @@
 """One reading settles the surface it was taken on; the coverage term asks elsewhere.
 
+Also: a surface a mode failed to read twice is not asked again (one failure on it masks no
+surface; `feasibility/unreadable.py`).
+
 The scene, seen from above with camera-like depth noise: two sheets of one colour, the
 right one 4 mm higher, striped in a second colour (stripes are not a new surface), with
 a strip of bare table along the bottom.
@@ -11,6 +14,8 @@ import numpy as np
 
 from probefield.camera.rgbd import Intrinsics, RGBDFrame
 from probefield.camera.scan_view import ScanView
+from probefield.feasibility.mask import QueryMask
+from probefield.feasibility.unreadable import REASON, mask_unreadable
 from probefield.maps.read_regions import depth_surfaces, unread_surfaces
 
 H, W, STEP = 120, 160, 4
@@ -83,3 +88,38 @@ def test_without_readings_everything_is_unread_and_a_hidden_point_settles_nothin
     assert unread_surfaces(view, W, None, _table()).all()
     behind = _point(view, 50, 30) * 1.2  # behind the sheet along the same ray: not seen
     assert unread_surfaces(view, W, np.array([behind]), _table()).all()
+
+
+# -- surfaces that failed their readings ----------------------------------------------
+
+LEFT = (slice(10, 90), slice(5, EDGE_COLUMN - 4))
+RIGHT = (slice(10, 90), slice(EDGE_COLUMN + 4, W - 5))
+
+
+def _query() -> QueryMask:
+    return QueryMask((TABLE_ROWS + 20, W))
+
+
+def test_two_failed_readings_on_one_surface_mask_all_of_it_and_nothing_else() -> None:
+    view, query = _view(), _query()
+    failed = [_point(view, 30, 20), _point(view, 70, 60)]
+    assert mask_unreadable(query, view, W, failed, after=2, table=_table()) != []
+    assert not query.allowed[LEFT].any()
+    assert query.reason_at(50, 40) == REASON
+    assert query.allowed[RIGHT].all()  # the other surface is still asked
+    assert query.allowed[TABLE_ROWS:].all()  # the table is no surface
+    assert not query.allowed[50, EDGE_COLUMN - 1]  # nor is the step at its rim open
+
+
+def test_one_failure_per_surface_masks_no_surface() -> None:
+    view, query = _view(), _query()
+    failed = [_point(view, 30, 20), _point(view, 30, 150)]  # one on each sheet
+    assert mask_unreadable(query, view, W, failed, after=2, table=_table()) == []
+    assert query.allowed.all()
+
+
+def test_a_failure_known_by_its_pixel_counts_with_the_recorded_ones() -> None:
+    view, query = _view(), _query()
+    mask_unreadable(query, view, W, [_point(view, 30, 150)], after=2, table=_table(),
+                    pixels=[(60, 120)])
+    assert not query.allowed[RIGHT].any() and query.allowed[LEFT].all()

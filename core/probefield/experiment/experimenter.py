@@ -45,6 +45,7 @@ from probefield.experiment.survey import Survey
 from probefield.experiment.target_choice import TargetChooser
 from probefield.experiment.training_budget import TrainingBudget
 from probefield.experiment.transfer_safety import TransferSafetyLog
+from probefield.feasibility.unreadable import READING_FAILURES
 from probefield.field.config import preset
 from probefield.field.trainer import FieldTrainer
 from probefield.maps.table_model import TableModel
@@ -300,7 +301,11 @@ class Experimenter:
         self.state.failures[reason] += 1
         log.info("interaction %d failed (%s): %s", number, reason, message)
         r, col = selection.pixel
-        mode.queries[view_maps.view.keyframe].mark(r, col, reason, FAILED_RADIUS_PX)
+        query = mode.queries[view_maps.view.keyframe]
+        query.mark(r, col, reason, FAILED_RADIUS_PX)
+        if reason in READING_FAILURES:
+            self.scene_update.mask_unreadable(self.state, mode, view_maps.view, query,
+                                              self.state.entries, pixels=[(r, col)])
         return []
 
     def _entry(self, index: int, mode: ActiveMode, selection: Selection,

@@ -124,6 +124,14 @@ class SelectionConfig(_Model):
                                     "steps) that hold no measurement yet, so one reading "
                                     "settles a surface and the rest go where the map is "
                                     "unsure (beyond the paper); false: by distance alone.")
+    unreadable_after: int | None = Field(2, ge=1, description="After this many failed "
+                                         "readings (invalid_reading, no_contact, saturated) "
+                                         "on one surface of a view (bounded by the capture's "
+                                         "depth steps), the mode does not ask that surface "
+                                         "again: an object that rolls or tips under the tool "
+                                         "keeps its map uncertain and would draw the rule "
+                                         "back to it (beyond the paper); None: only a disc "
+                                         "around each failed pixel is masked.")
     refine_iterations: int = Field(600, ge=0, le=2000, description="Categorical maps: "
                                    "average the class probabilities with their neighbours "
                                    "this many times (at 160 px), never across a depth step "

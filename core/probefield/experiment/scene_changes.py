@@ -22,6 +22,7 @@ from probefield.experiment.run_state import RunState
 from probefield.experiment.scan import capture_view, self_filtered
 from probefield.experiment.survey import Survey
 from probefield.feasibility.mask import QueryMask
+from probefield.feasibility.unreadable import READING_FAILURES, mask_unreadable
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
@@ -162,4 +163,21 @@ class SceneUpdate:
             pixel = view.selection_pixel(entry.reading_point(), self.config.selection.width)
             if pixel is not None:
                 query.mark(*pixel, entry.reason or "tried", 2)
+        for mode in self.modes:
+            if mode_id is None or mode.id == mode_id:
+                self.mask_unreadable(state, mode, view, query, entries)
         return query
+
+    def mask_unreadable(self, state: RunState, mode: ActiveMode, view: ScanView,
+                        query: QueryMask, entries: Sequence[Interaction],
+                        pixels: Sequence[tuple[int, int]] = ()) -> None:
+        """Mask the surfaces of `view` on which `mode` failed to read too often
+        (`selection.unreadable_after`; `pixels`: failures not yet in `entries`)."""
+        after = self.config.selection.unreadable_after
+        if after is None:
+            return
+        width = self.config.selection.width
+        failed = [e.reading_point() for e in entries
+                  if e.mode == mode.id and e.reason in READING_FAILURES]
+        table = state.table.frame_masks(view.frame, view.step(width)).table
+        mask_unreadable(query, view, width, failed, after, table, pixels)
