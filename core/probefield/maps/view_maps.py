@@ -19,6 +19,7 @@ from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
 from probefield.field.network import PropertyField
 from probefield.field.views import RenderedView, render_view
+from probefield.maps.depth_holes import fill_depth_holes
 from probefield.maps.edge_aware_map import diffuse_within, fill_breaks, surface_breaks
 from probefield.maps.frame_cache import FrameCache
 from probefield.maps.read_regions import unread_surfaces
@@ -90,7 +91,8 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
     intr = view.small_intrinsics(width)
     height_px, width_px = view.small_shape(width)
     depth = view.small(view.frame.depth, width)
-    rendered = render_view(field_net, view.frame.pose, width_px, height_px, intr, depth=depth)
+    rendered = render_view(field_net, view.frame.pose, width_px, height_px, intr,
+                           depth=fill_depth_holes(depth))
     surface = surface_maps(np.where(rendered.valid, rendered.depth, 0.0), view.frame.pose, intr,
                            table_height)
     heights = np.where(surface.valid, surface.height, np.nan)
