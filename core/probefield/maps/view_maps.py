@@ -93,8 +93,11 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
     depth = view.small(view.frame.depth, width)
     rendered = render_view(field_net, view.frame.pose, width_px, height_px, intr,
                            depth=fill_depth_holes(depth))
-    surface = surface_maps(np.where(rendered.valid, rendered.depth, 0.0), view.frame.pose, intr,
-                           table_height)
+    # the surface the robot acts on keeps the capture's holes: a label chosen in one could
+    # not be placed on its keyframe, and the boundary rule keeps its margin around them
+    # (the ideal camera's edge dropout is what keeps pokes off the edges of tops)
+    surface = surface_maps(np.where(rendered.valid & (depth > 0), rendered.depth, 0.0),
+                           view.frame.pose, intr, table_height)
     heights = np.where(surface.valid, surface.height, np.nan)
     out = ViewMaps(view, rendered, surface, view.small(view.frame.rgb, width), depth)
     if table is not None:
