@@ -31,7 +31,7 @@ import yaml
 from probefield.scenes.loading import load_scene
 from probefield_sdk import Trace
 from probefield_spectro.calibration_data import read_calibration_csv, shipped_csv
-from probefield_spectro.classifier import NIR_FROM
+from probefield_spectro.classifier import NIR_FROM, ReferenceCorrection
 from probefield_spectro.converter import MaterialConverter
 from probefield_spectro.reflectance import known_materials, reflectance
 
@@ -51,8 +51,8 @@ class SpectroReadings:
     def __init__(self, relabel: bool) -> None:
         self.converter = MaterialConverter() if relabel else None
         calibration = read_calibration_csv(shipped_csv())
-        self.dark = np.asarray(calibration.dark, dtype=float)
-        self.span = np.maximum(np.asarray(calibration.white, dtype=float) - self.dark, 1e-9)
+        self.reflectance = ReferenceCorrection(np.asarray(calibration.dark),
+                                               np.asarray(calibration.white))
 
     def counts(self, record: Path, entry: dict[str, Any]) -> np.ndarray | None:
         if entry.get("mode") != "spectro" or not entry.get("trace_file"):
@@ -68,7 +68,7 @@ class SpectroReadings:
         return {"name": label.detail["material"], "confidence": float(label.confidence)}
 
     def gain(self, counts: np.ndarray, truth: str) -> float:
-        level = ((counts.mean(axis=0) - self.dark) / self.span)[NIR_FROM:].mean()
+        level = self.reflectance.transform(counts.mean(axis=0)[None])[0, NIR_FROM:].mean()
         return float(level / reflectance(truth)[NIR_FROM:].mean())
 
 

@@ -48,12 +48,12 @@ def mask_unreadable(query: QueryMask, view: ScanView, width: int,
     counts = Counter(surface_at(surfaces, *px) for px in [*where, *pixels] if px is not None)
     counts.pop(0, None)  # steps, table and no-depth pixels are no surface
     masked = sorted(s for s, n in counts.items() if n >= after)
+    # with its rim: the widened depth steps around a surface belong to no surface, and a
+    # pick there would still land on the object
+    steps = (surfaces == 0) if table is None else (surfaces == 0) & ~table
     for surface in masked:
-        # with its rim: the widened depth steps around a surface belong to no surface, and
-        # a pick there would still land on the object
         rim = cv2.dilate((surfaces == surface).astype(np.uint8), np.ones((3, 3), np.uint8),
                          iterations=RIM_PX)
-        steps = (surfaces == 0) if table is None else (surfaces == 0) & ~table
         query.mark_mask((rim.astype(bool) & steps) | (surfaces == surface), REASON)
     if masked:
         log.info("view %d: %d surface(s) failed %d+ readings, not asked again",
