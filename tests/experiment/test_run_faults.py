@@ -63,6 +63,31 @@ def _knock_over(backend, name: str) -> None:
 
 
 @pytest.mark.slow  # about 20 s: .ci/run runs it after the default suite
+def test_with_no_rescan_left_a_disturbance_is_reported_once(tmp_path):
+    """The change is flagged where it happened, not again on every later interaction."""
+    from probefield.experiment import session as session_module
+
+    backends = []
+    original = session_module.RunSession._backend
+
+    def keep(self, loaded, registry):
+        backends.append(original(self, loaded, registry))
+        return backends[-1]
+
+    def on_event(event):
+        if event.index == 1:
+            _knock_over(backends[0], "rigid-box")
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(session_module.RunSession, "_backend", keep)
+        metrics, _ = small_run(tmp_path / "run", **IDEAL, interactions=4, on_event=on_event,
+                               **{"disturbance.max_rescans": 0})
+    entries = RunRecord.open(tmp_path / "run").interactions()
+    assert metrics["rescans"] == 0
+    assert [e.disturbance for e in entries] == [False, True, False, False]
+
+
+@pytest.mark.slow  # about 20 s: .ci/run runs it after the default suite
 def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
     from probefield.experiment import session as session_module
 

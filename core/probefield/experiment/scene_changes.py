@@ -93,11 +93,15 @@ class SceneUpdate:
             return False
         frame = self_filtered(self.robot, self.robot.backend.capture())
         self.survey.keep_clear_of(state, frame)  # the scene as the view sees it now
-        if not self.disturbance.check(self.survey.disagreement(state, frame)):
+        unexplained = self.survey.disagreement(state, frame)
+        if not self.disturbance.check(unexplained):
             return False
         if state.rescans >= self.config.disturbance.max_rescans:
             log.warning("disturbance after interaction %d, but the re-scan budget (%d) is spent",
                         latest.index, self.config.disturbance.max_rescans)
+            # the changed scene is the one to compare with from now on: without a re-scan
+            # the map stays as it was, and every later look would report this one change
+            self.disturbance.calibrate(unexplained)
             return True
         state.rescans += 1
         self.on_phase(f"disturbance after interaction {latest.index}: re-scanning")
