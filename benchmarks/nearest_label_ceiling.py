@@ -34,9 +34,7 @@ def first_view(record: Path):  # type: ignore[no-untyped-def]
     config = load_run_config(record / "config.yaml")
     loaded = load_scene(config.scene)
     kinematics, world = planning_models(None, loaded.scene)
-    s = config.scan
-    goals = scan_goals(kinematics, world, loaded.scene, s.views, s.radius_m, s.height_m,
-                       config.seed)
+    goals = scan_goals(kinematics, world, loaded.scene, config.scan, config.seed)
     robot = make_sim_robot(loaded, seed=config.seed, registry=shared_registry())
     try:
         robot.move_joints(goals[0])

@@ -122,3 +122,70 @@ def test_laundry_cloth_in_the_simulator_is_told_from_the_table() -> None:
     assert is_table[table].mean() > 0.97
     assert is_table[cloth].mean() < 0.02
     assert not_actionable[cloth].mean() < 0.1
+
+
+def _posed_off(frame: RGBDFrame, dz: float, tilt_rad: float) -> RGBDFrame:
+    """The same capture with the pose a calibrated cell reports: `dz` too high and tilted
+    about the camera's x axis, so the whole table back-projects off its nominal plane."""
+    c, s = np.cos(tilt_rad), np.sin(tilt_rad)
+    off = np.eye(4)
+    off[:3, :3] = [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]]
+    off[2, 3] = dz
+    return RGBDFrame(frame.rgb, frame.depth, off @ frame.pose, frame.intrinsics, 0.0)
+
+
+def test_a_capture_posed_a_few_millimetres_off_keeps_its_table_and_its_cloth() -> None:
+    """Each capture is judged against the table plane it measured: 3 mm of calibration
+    error is as much as the cloth is thick."""
+    frame, table, cloth, box = _scene()
+    other, *_ = _scene(seed=1)
+    high, low = _posed_off(frame, 0.003, 0.004), _posed_off(other, -0.003, -0.004)
+    model = TableModel.fit([high, low], table_height=0.0)
+    assert MIN_FLOOR_M <= model.floor_m < 0.004, "the floor is the depth noise, not the pose error"
+    for capture in (high, low):
+        verdict = model.frame_masks(capture)
+        assert verdict.table[table].mean() > 0.98
+        assert verdict.table[cloth].mean() < 0.01
+        assert not verdict.table[box].any()
+        assert verdict.not_actionable[cloth].mean() < 0.05
+
+
+def test_each_capture_is_matched_to_the_table_colour_it_saw() -> None:
+    """Auto exposure and white balance move the table's colour between captures; a flat
+    cloth close to the table's tint in one capture is still not the table there."""
+    rng = np.random.default_rng(0)
+    heights = np.zeros((H, W))
+    cloth = np.zeros((H, W), bool)
+    cloth[30:90, 20:70] = True
+    heights[cloth] = 0.004
+    base = np.empty((H, W, 3))
+    base[:] = GREY
+    base[cloth] = (214, 196, 170)  # a beige 4 mm cloth, near the grey table's tint
+    base += rng.normal(0.0, 3.0, (H, W, 1))
+    captures = []
+    for seed, gain in enumerate(((1.0, 1.0, 1.0), (0.88, 0.95, 1.10), (1.12, 1.06, 0.90))):
+        rgb = np.clip(base * np.asarray(gain), 0, 255).astype(np.uint8)
+        captures.append(_top_down(heights, rgb, seed=seed))
+    model = TableModel.fit(captures, table_height=0.0)
+    for capture in captures:
+        verdict = model.frame_masks(capture)
+        assert verdict.table[~cloth].mean() > 0.98
+        assert verdict.table[cloth].mean() < 0.01
+
+
+def test_a_flat_thing_of_another_colour_within_the_noise_of_the_plane_is_open() -> None:
+    """Height cannot tell a 1 mm sheet from the table; its colour can. The table in shadow
+    (its own tint, darker) stays closed to a mode."""
+    frame, table, _, _ = _scene()
+    sheet = np.zeros((H, W), bool)
+    sheet[5:25, 80:150] = True
+    shadow = np.zeros((H, W), bool)
+    shadow[95:115, 20:90] = True
+    heights = np.where(sheet, 0.001, 0.0)
+    rgb = frame.rgb.copy()
+    rgb[sheet] = BURGUNDY
+    rgb[shadow] = (np.asarray(GREY) * 0.6).astype(np.uint8)
+    flat = _top_down(heights, rgb)
+    verdict = TableModel.fit([flat], 0.0).frame_masks(flat)
+    assert verdict.not_actionable[sheet].mean() < 0.05
+    assert verdict.not_actionable[shadow].mean() > 0.95 and verdict.table[shadow].mean() > 0.95

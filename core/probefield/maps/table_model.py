@@ -15,6 +15,18 @@ A flat thing of the table's chromaticity and darker than it may be the table in 
 only its height can tell, so a darker pixel is taken for table only on the plane itself
 (within the depth noise's floor), not anywhere within the margin.
 
+Both are judged per capture, against the table as *that* capture saw it. A real cell's
+hand-eye calibration and joint encoders put each capture's table a few millimetres off its
+nominal height and slightly tilted (the honest camera: +-3 mm between the scan views of one
+run), as much as a cloth is thick; and auto exposure and white balance move the table's
+brightness and tint from one capture to the next. One colour and one height over all the
+scan views took in both spreads: on a generated laundry pile the table's colour spread grew
+to 2.7 times the minimum, its height floor to 6.3 mm, and 43 % of a flat beige cloth became
+table (labelled table, never read). So each capture's own table plane is fitted first (the
+largest flat population near the nominal height, `capture_heights`), heights are measured
+from it, and its table colour is learned from its own pixels near that plane; the model
+learned from the whole scan is the fallback for a capture that shows too little table.
+
 Three masks come out of the model (`TableMasks`), all from a view's *measured* depth and
 colour:
 - `table` (labelled `table` automatically, the table outright in the map): within `margin_m`
@@ -23,7 +35,9 @@ colour:
   another colour, so the big automatic table label cannot bleed onto a flat cloth's rim;
 - `not_actionable` (never offered to a mode): `table`, or so close to the plane that the depth
   noise cannot tell it from the table (`floor_m`, three times the measured height spread,
-  at least `MIN_FLOOR_M`); poking a table pixel in shadow would read "rigid", not "table".
+  at least `MIN_FLOOR_M`) and not of another colour than the table even in shadow; poking
+  a table pixel in shadow would read "rigid", not "table", while a flat cloth of another
+  colour lying within the noise of the plane is still a cloth to read.
 
 The same model rules the table class out of a rendered map (`restrict_table_class`):
 propagated labels can spread the big automatic "table" label onto unlabelled objects of a
@@ -42,7 +56,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from probefield.camera.rgbd import RGBDFrame, back_project
+from probefield.camera.rgbd import Intrinsics, RGBDFrame, back_project
 from probefield.maps.frame_cache import FrameCache
 from probefield.maps.uncertainty import normalised_entropy
 
@@ -121,6 +135,14 @@ FIT_STRIDE = 4
 SPECKLE_PX = 5
 #: Frames whose full-resolution masks are kept (the loop asks for the same views again).
 CACHE_FRAMES = 32
+#: Half-width (m) of the band around the nominal table height in which a capture's own
+#: table plane is sought: well over the cell's calibration error, well under an object.
+PLANE_SEARCH_M = 0.012
+#: Histogram bin (m) for the starting height, the refits of the plane, and the floor of
+#: the robust sigma of its residuals (below the depth noise of any real camera).
+PLANE_BIN_M, PLANE_REFITS, PLANE_MIN_SIGMA_M = 0.001, 3, 0.0005
+#: Largest slope of a capture's table plane (about 1.7 degrees) before the fit is distrusted.
+MAX_PLANE_TILT = 0.03
 
 
 def heights(depth: NDArray, pose: NDArray, intrinsics: tuple[float, float, float, float],
@@ -128,6 +150,53 @@ def heights(depth: NDArray, pose: NDArray, intrinsics: tuple[float, float, float
     """Height above the table top of each pixel's measured point (NaN where no depth)."""
     points = back_project(depth, pose, intrinsics)
     return np.where(depth > 0, points[..., 2] - table_height, np.nan)
+
+
+def capture_plane(points: NDArray, h: NDArray) -> NDArray[np.float64] | None:
+    """(a, b, c, x0, y0): the capture's own table plane, h = a (x - x0) + b (y - y0) + c over
+    world x, y, or None where the capture shows too little flat table near its nominal
+    height (or the fit tilts more than a table can).
+
+    The table is taken for the largest flat population within `PLANE_SEARCH_M` of the
+    nominal height: the fit starts at the mode of those heights and refits on the pixels
+    within 2.5 robust sigmas of the plane, so flat things a few millimetres up, a minority
+    of those pixels, drop out."""
+    s = FIT_STRIDE
+    x, y = points[::s, ::s, 0].ravel(), points[::s, ::s, 1].ravel()
+    hh = np.asarray(h[::s, ::s], dtype=float).ravel()
+    near = np.isfinite(hh) & (np.abs(np.nan_to_num(hh, nan=np.inf)) < PLANE_SEARCH_M)
+    if near.sum() < MIN_FIT_PIXELS:
+        return None
+    counts, edges = np.histogram(hh[near], np.arange(-PLANE_SEARCH_M, PLANE_SEARCH_M + 1e-9,
+                                                     PLANE_BIN_M))
+    mode = edges[int(np.argmax(counts))] + PLANE_BIN_M / 2
+    keep = near & (np.abs(np.nan_to_num(hh - mode, nan=np.inf)) < FIT_BAND_M)
+    x0, y0 = float(np.median(x[near])), float(np.median(y[near]))
+    design = np.stack([x - x0, y - y0, np.ones_like(x)], axis=1)
+    coef = np.array([0.0, 0.0, mode])
+    for _ in range(PLANE_REFITS):
+        if keep.sum() < MIN_FIT_PIXELS:
+            return None
+        coef = np.linalg.lstsq(design[keep], hh[keep], rcond=None)[0]
+        residual = np.nan_to_num(hh - design @ coef, nan=np.inf)
+        sigma = max(1.4826 * float(np.median(np.abs(residual[keep]))), PLANE_MIN_SIGMA_M)
+        keep = near & (np.abs(residual) < 2.5 * sigma)
+    if np.hypot(coef[0], coef[1]) > MAX_PLANE_TILT:
+        return None
+    return np.array([coef[0], coef[1], coef[2], x0, y0])
+
+
+def capture_heights(depth: NDArray, pose: NDArray, intrinsics: tuple[float, float, float, float],
+                    table_height: float) -> NDArray[np.float64]:
+    """`heights` above the table plane as this capture measured it (`capture_plane`), or
+    above the nominal plane where the capture's own cannot be fitted."""
+    points = back_project(depth, pose, intrinsics)
+    h = np.where(depth > 0, points[..., 2] - table_height, np.nan)
+    plane = capture_plane(points, h)
+    if plane is None:
+        return h
+    a, b, c, x0, y0 = plane
+    return h - (a * (points[..., 0] - x0) + b * (points[..., 1] - y0) + c)
 
 
 def chroma_brightness(rgb: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -175,55 +244,56 @@ class TableModel:
     @classmethod
     def fit(cls, frames: Sequence[RGBDFrame], table_height: float,
             margin_m: float = TABLE_MARGIN_M) -> TableModel:
-        """Learn the table's colour and height noise from scan frames."""
+        """Learn the table's colour (the fallback for captures that show too little table)
+        and its height noise from scan frames, each against its own plane and colour."""
         rgbs, hs = [], []
         for frame in frames:
-            k = frame.intrinsics
-            s = FIT_STRIDE
-            h = heights(frame.depth[::s, ::s], frame.pose, (k.fx / s, k.fy / s, k.cx / s,
-                                                            k.cy / s), table_height)
-            near = np.abs(np.nan_to_num(h, nan=np.inf)) < FIT_BAND_M
-            rgbs.append(frame.rgb[::s, ::s][near])
-            hs.append(h[near])
+            rgb, h = _near_plane(frame.depth, frame.rgb, frame.pose, frame.intrinsics,
+                                 table_height)
+            rgbs.append(rgb)
+            own = _colour_model(rgb)
+            if own is not None:  # the noise from this capture's table pixels only
+                hs.append(h[colour_distances(rgb, *own)[1] <= MAX_COLOUR_DISTANCE])
         rgb = np.concatenate(rgbs) if rgbs else np.zeros((0, 3))
-        if len(rgb) < MIN_FIT_PIXELS:
+        colour = _colour_model(rgb)
+        if colour is None:
             log.warning("table model: only %d pixels near the table plane in the scan; "
                         "telling the table by height alone", len(rgb))
             return cls(table_height, margin_m)
-        chroma, brightness = chroma_brightness(rgb)
-        centre = np.median(chroma, axis=0)
-        chroma_scale = np.maximum(1.4826 * np.median(np.abs(chroma - centre), axis=0),
-                                  MIN_CHROMA_SCALE)
-        # the brightest share of the fit pixels is the lit table: the rest may be in shadow
-        lit = float(np.quantile(brightness, 0.75))
-        spread = max(1.4826 * float(np.median(np.abs(brightness - lit))),
-                     MIN_LOG_BRIGHTNESS_SCALE)
-        in_shadow = colour_distances(rgb, centre, chroma_scale, lit, spread)[1]
-        matching = in_shadow <= MAX_COLOUR_DISTANCE
-        h = np.concatenate(hs)[matching]
+        centre, chroma_scale, lit, spread = colour
+        h = np.concatenate(hs) if hs else np.zeros(0)
+        if len(h) < MIN_FIT_PIXELS:
+            h = np.concatenate([_near_plane(f.depth, f.rgb, f.pose, f.intrinsics,
+                                            table_height)[1] for f in frames])
         noise = 1.4826 * float(np.median(np.abs(h - np.median(h))))
         floor = float(np.clip(3.0 * noise, MIN_FLOOR_M, margin_m))
         model = cls(table_height, margin_m, floor,
                     (float(centre[0]), float(centre[1]), lit),
                     (float(chroma_scale[0]), float(chroma_scale[1]), spread))
         log.info("table model: chromaticity %s (spread %s), brightness %.0f (log spread "
-                 "%.2f) from %d pixels; height noise %.1f mm, floor %.1f mm",
+                 "%.2f) from %d pixels of %d captures; height noise %.1f mm, floor %.1f mm",
                  np.round(centre, 3), np.round(chroma_scale, 3), np.exp(lit), spread,
-                 len(rgb), noise * 1e3, floor * 1e3)
+                 len(rgb), len(frames), noise * 1e3, floor * 1e3)
         return model
 
     def masks(self, depth: NDArray, rgb: NDArray, pose: NDArray,
               intrinsics: tuple[float, float, float, float]) -> TableMasks:
-        """The table model's verdicts on one image."""
-        h = heights(depth, pose, intrinsics, self.height)
+        """The table model's verdicts on one image, against its own table plane and, where
+        it shows enough table, its own table colour."""
+        h = capture_heights(depth, pose, intrinsics, self.height)
         known = np.isfinite(h)
         low = known & (np.nan_to_num(h, nan=np.inf) <= self.margin_m)
         floor = known & (np.nan_to_num(h, nan=np.inf) <= self.floor_m)
-        table = low
+        table, not_actionable = low, low | floor
+        colour = None
         if self.colour is not None and self.scale is not None:
-            lit, shadow = colour_distances(rgb, np.asarray(self.colour[:2]),
-                                           np.asarray(self.scale[:2]), self.colour[2],
-                                           self.scale[2])
+            s = FIT_STRIDE
+            band = np.abs(np.nan_to_num(h[::s, ::s], nan=np.inf)) < FIT_BAND_M
+            colour = _colour_model(np.asarray(rgb)[::s, ::s][band]) or (
+                np.asarray(self.colour[:2]), np.asarray(self.scale[:2]), self.colour[2],
+                self.scale[2])
+        if colour is not None:
+            lit, shadow = colour_distances(rgb, *colour)
             # opened over everything measured, so the thin low rim of a tall object's side
             # stays joined to the rest of it and only lone pixels are cleared
             kernel = np.ones((SPECKLE_PX, SPECKLE_PX), np.uint8)
@@ -233,7 +303,10 @@ class TableModel:
             # the table in shadow lies on the plane itself: an object's rim of the table's
             # tint a few millimetres up, darker than the table, stays off the table
             table = low & (~off_lit | (~off_shadow & floor))
-        return TableMasks(table, known & ~table, table | floor)
+            # within the noise of the plane only the colour tells a flat thing: one the
+            # table cannot be even in shadow stays open to a mode
+            not_actionable = table | (floor & ~off_shadow)
+        return TableMasks(table, known & ~table, not_actionable)
 
     def frame_masks(self, frame: RGBDFrame, stride: int = 1) -> TableMasks:
         """`masks` of a frame at full resolution, sampled every `stride`-th pixel as the
@@ -244,3 +317,29 @@ class TableModel:
         s = stride
         return TableMasks(full.table[::s, ::s], full.off_table[::s, ::s],
                           full.not_actionable[::s, ::s])
+
+
+def _near_plane(depth: NDArray, rgb: NDArray, pose: NDArray, intrinsics: Intrinsics,
+                table_height: float) -> tuple[NDArray, NDArray[np.float64]]:
+    """(colours, heights) of a capture's pixels within `FIT_BAND_M` of its own table
+    plane, every `FIT_STRIDE`-th pixel."""
+    k, s = intrinsics, FIT_STRIDE
+    h = capture_heights(depth, pose, (k.fx, k.fy, k.cx, k.cy), table_height)[::s, ::s]
+    near = np.abs(np.nan_to_num(h, nan=np.inf)) < FIT_BAND_M
+    return np.asarray(rgb)[::s, ::s][near], h[near]
+
+
+def _colour_model(rgb: NDArray) -> tuple[NDArray, NDArray, float, float] | None:
+    """(chromaticity, its robust spread, lit log brightness, its spread) of pixels that are
+    mostly table, or None with fewer than `MIN_FIT_PIXELS`; the arguments `colour_distances`
+    takes after the pixels."""
+    if len(rgb) < MIN_FIT_PIXELS:
+        return None
+    chroma, brightness = chroma_brightness(rgb)
+    centre = np.median(chroma, axis=0)
+    chroma_scale = np.maximum(1.4826 * np.median(np.abs(chroma - centre), axis=0),
+                              MIN_CHROMA_SCALE)
+    # the brightest share of the fit pixels is the lit table: the rest may be in shadow
+    lit = float(np.quantile(brightness, 0.75))
+    spread = max(1.4826 * float(np.median(np.abs(brightness - lit))), MIN_LOG_BRIGHTNESS_SCALE)
+    return centre, chroma_scale, lit, spread
