@@ -145,13 +145,6 @@ PLANE_BIN_M, PLANE_REFITS, PLANE_MIN_SIGMA_M = 0.001, 3, 0.0005
 MAX_PLANE_TILT = 0.03
 
 
-def heights(depth: NDArray, pose: NDArray, intrinsics: tuple[float, float, float, float],
-            table_height: float) -> NDArray[np.float64]:
-    """Height above the table top of each pixel's measured point (NaN where no depth)."""
-    points = back_project(depth, pose, intrinsics)
-    return np.where(depth > 0, points[..., 2] - table_height, np.nan)
-
-
 def capture_plane(points: NDArray, h: NDArray) -> NDArray[np.float64] | None:
     """(a, b, c, x0, y0): the capture's own table plane, h = a (x - x0) + b (y - y0) + c over
     world x, y, or None where the capture shows too little flat table near its nominal
@@ -188,8 +181,9 @@ def capture_plane(points: NDArray, h: NDArray) -> NDArray[np.float64] | None:
 
 def capture_heights(depth: NDArray, pose: NDArray, intrinsics: tuple[float, float, float, float],
                     table_height: float) -> NDArray[np.float64]:
-    """`heights` above the table plane as this capture measured it (`capture_plane`), or
-    above the nominal plane where the capture's own cannot be fitted."""
+    """Height of each pixel's measured point (NaN where no depth) above the table plane as
+    this capture measured it (`capture_plane`), or above the nominal plane where the
+    capture's own cannot be fitted."""
     points = back_project(depth, pose, intrinsics)
     h = np.where(depth > 0, points[..., 2] - table_height, np.nan)
     plane = capture_plane(points, h)
