@@ -130,8 +130,11 @@ def test_a_death_in_the_record_write_leaves_no_line_without_its_files(tmp_path, 
         return write(self, name, *args, **kwargs)
 
     monkeypatch.setattr(ImageStrips, "write", dies_on_the_second)
+    # 5 s of geometry: at 4 s this scene's field, that young, lost its surface after the
+    # first label on one commit's path (every pixel failed the poke rule, the run stopped
+    # after one interaction), which is not what this test is about
     with pytest.raises(Died):
-        small_run(out, interactions=2, **{"scan.geometry_s": 4.0})
+        small_run(out, interactions=2, **{"scan.geometry_s": 5.0})
     assert [e.index for e in RunRecord.open(out).interactions()] == [1]
     assert (out / "images" / "0001.png").exists()
     monkeypatch.setattr(ImageStrips, "write", write)
