@@ -62,12 +62,12 @@ def _knock_over(backend, name: str) -> None:
     mujoco.mj_forward(model, data)
 
 
-@pytest.mark.slow  # about 20 s: .ci/run runs it after the default suite
-def test_with_no_rescan_left_a_disturbance_is_reported_once(tmp_path):
-    """The change is flagged where it happened, not again on every later interaction."""
+def _knocking_after_first(patch: pytest.MonkeyPatch) -> tuple[list, object]:
+    """(the run's backends, an on_event that slides the box away after interaction 1),
+    with the session patched to keep its simulator backend where the test can reach it."""
     from probefield.experiment import session as session_module
 
-    backends = []
+    backends: list = []
     original = session_module.RunSession._backend
 
     def keep(self, loaded, registry):
@@ -78,8 +78,15 @@ def test_with_no_rescan_left_a_disturbance_is_reported_once(tmp_path):
         if event.index == 1:
             _knock_over(backends[0], "rigid-box")
 
+    patch.setattr(session_module.RunSession, "_backend", keep)
+    return backends, on_event
+
+
+@pytest.mark.slow  # about 20 s: .ci/run runs it after the default suite
+def test_with_no_rescan_left_a_disturbance_is_reported_once(tmp_path):
+    """The change is flagged where it happened, not again on every later interaction."""
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(session_module.RunSession, "_backend", keep)
+        _, on_event = _knocking_after_first(patch)
         metrics, _ = small_run(tmp_path / "run", **IDEAL, interactions=4, on_event=on_event,
                                **{"disturbance.max_rescans": 0})
     entries = RunRecord.open(tmp_path / "run").interactions()
@@ -89,19 +96,6 @@ def test_with_no_rescan_left_a_disturbance_is_reported_once(tmp_path):
 
 @pytest.mark.slow  # about 20 s: .ci/run runs it after the default suite
 def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
-    from probefield.experiment import session as session_module
-
-    backends = []
-    original = session_module.RunSession._backend
-
-    def keep(self, loaded, registry):
-        backends.append(original(self, loaded, registry))
-        return backends[-1]
-
-    def on_event(event):
-        if event.index == 1:
-            _knock_over(backends[0], "rigid-box")
-
     from probefield.experiment import scene_changes
 
     replayed = []
@@ -124,7 +118,7 @@ def test_a_knocked_over_object_triggers_a_rescan(tmp_path):
 
     replay = scene_changes.replay_labels
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(session_module.RunSession, "_backend", keep)
+        backends, on_event = _knocking_after_first(patch)
         patch.setattr(scene_changes, "replay_labels", spy)
         patch.setattr(Survey, "scan_and_fit", scan_and_fit)
         metrics, _ = small_run(tmp_path / "run", **IDEAL, interactions=3, on_event=on_event)
