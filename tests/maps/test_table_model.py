@@ -176,7 +176,7 @@ def test_each_capture_is_matched_to_the_table_colour_it_saw() -> None:
 def test_a_flat_thing_of_another_colour_within_the_noise_of_the_plane_is_open() -> None:
     """Height cannot tell a 1 mm sheet from the table; its colour can. The table in shadow
     (its own tint, darker) stays closed to a mode."""
-    frame, table, _, _ = _scene()
+    frame, *_ = _scene()
     sheet = np.zeros((H, W), bool)
     sheet[5:25, 80:150] = True
     shadow = np.zeros((H, W), bool)
