@@ -240,11 +240,12 @@ class TableModel:
             margin_m: float = TABLE_MARGIN_M) -> TableModel:
         """Learn the table's colour (the fallback for captures that show too little table)
         and its height noise from scan frames, each against its own plane and colour."""
-        rgbs, hs = [], []
+        rgbs, hs, near_heights = [], [], []
         for frame in frames:
             rgb, h = _near_plane(frame.depth, frame.rgb, frame.pose, frame.intrinsics,
                                  table_height)
             rgbs.append(rgb)
+            near_heights.append(h)
             own = _colour_model(rgb)
             if own is not None:  # the noise from this capture's table pixels only
                 hs.append(h[colour_distances(rgb, *own)[1] <= MAX_COLOUR_DISTANCE])
@@ -257,8 +258,7 @@ class TableModel:
         centre, chroma_scale, lit, spread = colour
         h = np.concatenate(hs) if hs else np.zeros(0)
         if len(h) < MIN_FIT_PIXELS:
-            h = np.concatenate([_near_plane(f.depth, f.rgb, f.pose, f.intrinsics,
-                                            table_height)[1] for f in frames])
+            h = np.concatenate(near_heights)
         noise = 1.4826 * float(np.median(np.abs(h - np.median(h))))
         floor = float(np.clip(3.0 * noise, MIN_FLOOR_M, margin_m))
         model = cls(table_height, margin_m, floor,
