@@ -281,9 +281,7 @@ class TableModel:
         table, not_actionable = low, low | floor
         colour = None
         if self.colour is not None and self.scale is not None:
-            s = FIT_STRIDE
-            band = np.abs(np.nan_to_num(h[::s, ::s], nan=np.inf)) < FIT_BAND_M
-            colour = _colour_model(np.asarray(rgb)[::s, ::s][band]) or (
+            colour = _colour_model(_near_plane_pixels(h, rgb)[0]) or (
                 np.asarray(self.colour[:2]), np.asarray(self.scale[:2]), self.colour[2],
                 self.scale[2])
         if colour is not None:
@@ -317,8 +315,16 @@ def _near_plane(depth: NDArray, rgb: NDArray, pose: NDArray, intrinsics: Intrins
                 table_height: float) -> tuple[NDArray, NDArray[np.float64]]:
     """(colours, heights) of a capture's pixels within `FIT_BAND_M` of its own table
     plane, every `FIT_STRIDE`-th pixel."""
-    k, s = intrinsics, FIT_STRIDE
-    h = capture_heights(depth, pose, (k.fx, k.fy, k.cx, k.cy), table_height)[::s, ::s]
+    k = intrinsics
+    return _near_plane_pixels(capture_heights(depth, pose, (k.fx, k.fy, k.cx, k.cy),
+                                              table_height), rgb)
+
+
+def _near_plane_pixels(h: NDArray, rgb: NDArray) -> tuple[NDArray, NDArray[np.float64]]:
+    """(colours, heights) of every `FIT_STRIDE`-th pixel whose height `h` (above the
+    capture's own plane) is within `FIT_BAND_M`: the pixels a table colour is learned from."""
+    s = FIT_STRIDE
+    h = np.asarray(h)[::s, ::s]
     near = np.abs(np.nan_to_num(h, nan=np.inf)) < FIT_BAND_M
     return np.asarray(rgb)[::s, ::s][near], h[near]
 
