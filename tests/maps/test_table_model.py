@@ -45,7 +45,7 @@ def _scene(seed: int = 0) -> tuple[RGBDFrame, np.ndarray, np.ndarray, np.ndarray
 def test_flat_cloth_is_not_the_table_but_the_table_around_it_is() -> None:
     frame, table, cloth, box = _scene()
     model = TableModel.fit([frame], table_height=0.0)
-    assert model.colour is not None
+    assert model.tones
     verdict = model.frame_masks(frame)
     is_table, not_actionable = verdict.table, verdict.not_actionable
     assert is_table[table].mean() > 0.98
@@ -93,7 +93,7 @@ def test_without_a_view_of_the_table_the_model_is_geometric() -> None:
     rgb = np.full((H, W, 3), 90, np.uint8)
     frame = _top_down(heights, rgb)
     model = TableModel.fit([frame], 0.0)
-    assert model.colour is None
+    assert not model.tones
     low = _top_down(np.where(np.arange(W) < 80, 0.0, 0.05)[None].repeat(H, 0), rgb)
     is_table = model.frame_masks(low).table
     assert is_table[:, :78].all() and not is_table[:, 82:].any()
@@ -176,12 +176,12 @@ def test_each_capture_is_matched_to_the_table_colour_it_saw() -> None:
 def test_a_flat_thing_of_another_colour_within_the_noise_of_the_plane_is_open() -> None:
     """Height cannot tell a 1 mm sheet from the table; its colour can. The table in shadow
     (its own tint, darker) stays closed to a mode."""
-    frame, *_ = _scene()
+    frame, _, cloth, box = _scene()
     sheet = np.zeros((H, W), bool)
     sheet[5:25, 80:150] = True
     shadow = np.zeros((H, W), bool)
     shadow[95:115, 20:90] = True
-    heights = np.where(sheet, 0.001, 0.0)
+    heights = np.where(sheet, 0.001, 0.0) + np.where(cloth, 0.004, 0.0) + np.where(box, 0.05, 0)
     rgb = frame.rgb.copy()
     rgb[sheet] = BURGUNDY
     rgb[shadow] = (np.asarray(GREY) * 0.6).astype(np.uint8)
@@ -189,3 +189,22 @@ def test_a_flat_thing_of_another_colour_within_the_noise_of_the_plane_is_open() 
     verdict = TableModel.fit([flat], 0.0).frame_masks(flat)
     assert verdict.not_actionable[sheet].mean() < 0.05
     assert verdict.not_actionable[shadow].mean() > 0.95 and verdict.table[shadow].mean() > 0.95
+
+
+def test_every_tone_of_a_checkered_table_is_the_table_and_a_cloth_on_it_is_not() -> None:
+    """A two-tone top (franky-sim's blue checker ground): the tone covering less of the
+    capture is table too, not a flat thing to poke; a cloth on it stays off the table."""
+    frame, table, cloth, box = _scene()
+    rows, cols = np.mgrid[0:H, 0:W]
+    dark = table & (((rows // 20) + (cols // 20)) % 2 == 1) & (cols < 120)  # ~40 % of it
+    rgb = frame.rgb.copy()
+    rgb[dark] = (38, 64, 89)
+    rgb[table & ~dark] = (102, 140, 178)
+    checkered = RGBDFrame(rgb, frame.depth, frame.pose, frame.intrinsics, 0.0)
+    model = TableModel.fit([checkered], 0.0)
+    assert len(model.tones) == 2
+    verdict = model.frame_masks(checkered)
+    for tone in (dark, table & ~dark):
+        assert verdict.table[tone].mean() > 0.98 and verdict.not_actionable[tone].mean() > 0.98
+    assert verdict.table[cloth].mean() < 0.01 and verdict.not_actionable[cloth].mean() < 0.05
+    assert not verdict.table[box].any()

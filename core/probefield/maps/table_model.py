@@ -27,6 +27,18 @@ largest flat population near the nominal height, `capture_heights`), heights are
 from it, and its table colour is learned from its own pixels near that plane; the model
 learned from the whole scan is the fallback for a capture that shows too little table.
 
+A table top may carry more than one colour: a checkered mat, two-tone laminate, the MuJoCo
+ground's blue checker that franky-sim's cell stands on. One colour, learned with a median,
+took the tone that covered most of a capture and left every tile of the other open to a
+mode (the real-run test poked its table and the guarded move went under the workspace
+floor). So the table's colour is a few *tones*: the commonest colour of the pixels near the
+plane, then again the commonest of those it does not explain, as long as they are at least
+`MIN_TONE_SHARE` of them. A thing on the table covers a few per cent of those pixels at
+most (measured per capture over the rigidity, material and laundry families and the public
+scenes: at most 3.7 % not table, 2.6 % of one class), because only its lowest
+millimetres lie within the fit band; only a sheet under `FIT_BAND_M` thick covering a
+fifth of the visible table would be taken for a tone of it.
+
 Three masks come out of the model (`TableMasks`), all from a view's *measured* depth and
 colour:
 - `table` (labelled `table` automatically, the table outright in the map): within `margin_m`
@@ -133,6 +145,11 @@ FIT_STRIDE = 4
 #: Side (native px) of the opening that clears isolated off-colour table pixels (camera
 #: noise) from the off-table mask; anything flat that matters is far wider.
 SPECKLE_PX = 5
+#: Smallest share of the near-plane pixels (left over by the tones before it) a further table
+#: tone must explain; the pixels of things on the table are a few per cent (module docstring).
+MIN_TONE_SHARE = 0.2
+#: Most tones a table colour is made of.
+MAX_TONES = 3
 #: Frames whose full-resolution masks are kept (the loop asks for the same views again).
 CACHE_FRAMES = 32
 #: Half-width (m) of the band around the nominal table height in which a capture's own
@@ -200,17 +217,35 @@ def chroma_brightness(rgb: NDArray) -> tuple[NDArray[np.float64], NDArray[np.flo
     return rgb[..., :2] / total[..., None], np.log(total)
 
 
-def colour_distances(rgb: NDArray, chroma: NDArray, chroma_scale: NDArray, brightness: float,
-                     brightness_scale: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Normalised distances of pixels from the table colour, lit and in shadow: the larger
-    of the chromaticity distance and how far the brightness lies outside the table's (lit)
-    or outside [SHADOW_FLOOR, 1] x the table's (in shadow)."""
+@dataclass(frozen=True)
+class Tone:
+    """One colour of the table top: its chromaticity (r, g) and lit log brightness, and the
+    robust spread of each."""
+
+    chroma: tuple[float, float]
+    chroma_scale: tuple[float, float]
+    brightness: float
+    brightness_scale: float
+
+
+def colour_distances(rgb: NDArray, tones: Sequence[Tone]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Normalised distances of pixels from the nearest table tone, lit and in shadow: the
+    larger of the chromaticity distance and how far the brightness lies outside the tone's
+    (lit) or outside [SHADOW_FLOOR, 1] x the tone's (in shadow)."""
     c, b = chroma_brightness(rgb)
-    chroma_distance = np.linalg.norm((c - chroma) / chroma_scale, axis=-1)
-    over = np.maximum(b - brightness, 0.0)
-    lit = np.maximum(over, np.maximum(brightness - b, 0.0)) / brightness_scale
-    shadow = (over + np.maximum(brightness + np.log(SHADOW_FLOOR) - b, 0.0)) / brightness_scale
-    return np.maximum(chroma_distance, lit), np.maximum(chroma_distance, shadow)
+    lit = np.full(b.shape, np.inf)
+    shadow = np.full(b.shape, np.inf)
+    for tone in tones:
+        chroma_distance = np.linalg.norm(
+            (c - np.asarray(tone.chroma)) / np.asarray(tone.chroma_scale), axis=-1)
+        over = np.maximum(b - tone.brightness, 0.0)
+        lit_t = np.maximum(over, np.maximum(tone.brightness - b, 0.0)) / tone.brightness_scale
+        dark = np.maximum(tone.brightness + np.log(SHADOW_FLOOR) - b, 0.0)
+        shadow_t = (over + dark) / tone.brightness_scale
+        lit = np.minimum(lit, np.maximum(chroma_distance, lit_t))
+        shadow = np.minimum(shadow, np.maximum(chroma_distance, shadow_t))
+    return lit, shadow
 
 
 @dataclass(frozen=True)
@@ -229,9 +264,9 @@ class TableModel:
     height: float
     margin_m: float = TABLE_MARGIN_M
     floor_m: float = MIN_FLOOR_M
-    #: The table's chromaticity (r, g), its log brightness, and their robust spreads.
-    colour: tuple[float, float, float] | None = None
-    scale: tuple[float, float, float] | None = None
+    #: The table's colour over the whole scan (empty: told by height alone), the fallback
+    #: for a capture that shows too little table to learn its own.
+    tones: tuple[Tone, ...] = ()
     _cache: FrameCache[TableMasks] = field(
         default_factory=lambda: FrameCache(CACHE_FRAMES), compare=False, repr=False)
 
@@ -246,27 +281,26 @@ class TableModel:
                                  table_height)
             rgbs.append(rgb)
             near_heights.append(h)
-            own = _colour_model(rgb)
-            if own is not None:  # the noise from this capture's table pixels only
-                hs.append(h[colour_distances(rgb, *own)[1] <= MAX_COLOUR_DISTANCE])
+            own = table_tones(rgb)
+            if own:  # the noise from this capture's table pixels only
+                hs.append(h[colour_distances(rgb, own)[1] <= MAX_COLOUR_DISTANCE])
         rgb = np.concatenate(rgbs) if rgbs else np.zeros((0, 3))
-        colour = _colour_model(rgb)
-        if colour is None:
+        tones = table_tones(rgb)
+        if not tones:
             log.warning("table model: only %d pixels near the table plane in the scan; "
                         "telling the table by height alone", len(rgb))
             return cls(table_height, margin_m)
-        centre, chroma_scale, lit, spread = colour
         h = np.concatenate(hs) if hs else np.zeros(0)
         if len(h) < MIN_FIT_PIXELS:
             h = np.concatenate(near_heights)
         noise = 1.4826 * float(np.median(np.abs(h - np.median(h))))
         floor = float(np.clip(3.0 * noise, MIN_FLOOR_M, margin_m))
-        model = cls(table_height, margin_m, floor,
-                    (float(centre[0]), float(centre[1]), lit),
-                    (float(chroma_scale[0]), float(chroma_scale[1]), spread))
-        log.info("table model: chromaticity %s (spread %s), brightness %.0f (log spread "
-                 "%.2f) from %d pixels of %d captures; height noise %.1f mm, floor %.1f mm",
-                 np.round(centre, 3), np.round(chroma_scale, 3), np.exp(lit), spread,
+        model = cls(table_height, margin_m, floor, tuple(tones))
+        log.info("table model: %s from %d pixels of %d captures; height noise %.1f mm, "
+                 "floor %.1f mm", "; ".join(
+                     f"chromaticity {np.round(t.chroma, 3)} (spread "
+                     f"{np.round(t.chroma_scale, 3)}), brightness {np.exp(t.brightness):.0f} "
+                     f"(log spread {t.brightness_scale:.2f})" for t in tones),
                  len(rgb), len(frames), noise * 1e3, floor * 1e3)
         return model
 
@@ -279,13 +313,9 @@ class TableModel:
         low = known & (np.nan_to_num(h, nan=np.inf) <= self.margin_m)
         floor = known & (np.nan_to_num(h, nan=np.inf) <= self.floor_m)
         table, not_actionable = low, low | floor
-        colour = None
-        if self.colour is not None and self.scale is not None:
-            colour = _colour_model(_near_plane_pixels(h, rgb)[0]) or (
-                np.asarray(self.colour[:2]), np.asarray(self.scale[:2]), self.colour[2],
-                self.scale[2])
-        if colour is not None:
-            lit, shadow = colour_distances(rgb, *colour)
+        if self.tones:
+            lit, shadow = colour_distances(
+                rgb, table_tones(_near_plane_pixels(h, rgb)[0]) or self.tones)
             # opened over everything measured, so the thin low rim of a tall object's side
             # stays joined to the rest of it and only lone pixels are cleared
             kernel = np.ones((SPECKLE_PX, SPECKLE_PX), np.uint8)
@@ -329,12 +359,23 @@ def _near_plane_pixels(h: NDArray, rgb: NDArray) -> tuple[NDArray, NDArray[np.fl
     return np.asarray(rgb)[::s, ::s][near], h[near]
 
 
-def _colour_model(rgb: NDArray) -> tuple[NDArray, NDArray, float, float] | None:
-    """(chromaticity, its robust spread, lit log brightness, its spread) of pixels that are
-    mostly table, or None with fewer than `MIN_FIT_PIXELS`; the arguments `colour_distances`
-    takes after the pixels."""
-    if len(rgb) < MIN_FIT_PIXELS:
-        return None
+def table_tones(rgb: NDArray) -> list[Tone]:
+    """The tones of pixels that are mostly table (empty with fewer than `MIN_FIT_PIXELS`):
+    the commonest colour, then the commonest of the pixels no tone so far explains, while
+    those are at least `MIN_TONE_SHARE` of all and `MIN_FIT_PIXELS` many."""
+    rgb = np.asarray(rgb)
+    tones: list[Tone] = []
+    rest = rgb
+    while len(tones) < MAX_TONES and len(rest) >= max(MIN_FIT_PIXELS,
+                                                       MIN_TONE_SHARE * len(rgb)):
+        tones.append(_tone(rest))
+        rest = rest[colour_distances(rest, tones[-1:])[1] > MAX_COLOUR_DISTANCE]
+    return tones
+
+
+def _tone(rgb: NDArray) -> Tone:
+    """The commonest colour of `rgb` (median chromaticity, brightest quarter's brightness)
+    and its robust spreads."""
     chroma, brightness = chroma_brightness(rgb)
     centre = np.median(chroma, axis=0)
     chroma_scale = np.maximum(1.4826 * np.median(np.abs(chroma - centre), axis=0),
@@ -342,4 +383,5 @@ def _colour_model(rgb: NDArray) -> tuple[NDArray, NDArray, float, float] | None:
     # the brightest share of the fit pixels is the lit table: the rest may be in shadow
     lit = float(np.quantile(brightness, 0.75))
     spread = max(1.4826 * float(np.median(np.abs(brightness - lit))), MIN_LOG_BRIGHTNESS_SCALE)
-    return centre, chroma_scale, lit, spread
+    return Tone((float(centre[0]), float(centre[1])),
+                (float(chroma_scale[0]), float(chroma_scale[1])), lit, spread)
