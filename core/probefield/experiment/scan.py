@@ -10,6 +10,7 @@ import dataclasses
 import logging
 from typing import Any
 
+import cv2
 import numpy as np
 
 from probefield.camera.rgbd import RGBDFrame, back_project
@@ -25,6 +26,12 @@ from probefield.scenes.schema import Scene
 from probefield_sdk import MotionFailed
 
 log = logging.getLogger(__name__)
+
+
+#: Pixels (at 320 px across; scaled with the image) around the arm's own pixels whose depth
+#: is dropped with them: a pixel straddling the arm's silhouette reads between the arm and
+#: what lies behind it (a flying pixel), a point in mid-air beyond the filter's 2 cm.
+SILHOUETTE_PX_AT_320 = 2
 
 
 class ScanFailed(RuntimeError):
@@ -43,6 +50,12 @@ def _self_filter(robot: PlannedRobot, frame: RGBDFrame) -> tuple[RGBDFrame, floa
     on_robot = (frame.depth > 0) & robot.world.robot_points(points,
                                                             robot.backend.joint_positions())
     if on_robot.any():
+        # the rim of the arm's silhouette too: left in, its flying pixels became a column
+        # of the capture's obstacle in mid-air, and a poke pressed the hand into it
+        # (gen:rigidity:9: "the arm is in contact", the run stopped stuck)
+        r = max(1, round(SILHOUETTE_PX_AT_320 * frame.depth.shape[1] / 320))
+        rim = cv2.dilate(on_robot.astype(np.uint8), np.ones((2 * r + 1, 2 * r + 1), np.uint8))
+        on_robot = rim.astype(bool) & (frame.depth > 0)
         log.debug("self-filter: %d robot pixels removed", int(on_robot.sum()))
         frame = dataclasses.replace(frame, depth=np.where(on_robot, 0.0, frame.depth).astype(
             frame.depth.dtype))
