@@ -57,10 +57,12 @@ def test_an_obstacle_in_the_world_makes_the_transfer_go_around_it(planned):
     wall.apply_translation([0.5, 0.0, 0.125])  # between the two boxes
     planned.world.add_mesh("wall", wall)
     try:
+        here = planned.backend.joint_positions()
+        # the goal solved from here, as the transfer solves it (an unseeded solve may land
+        # on a configuration whose straight path happens to pass the wall)
         straight = planned.world.path_collides(
-            planned.backend.joint_positions(),
-            planned.kinematics.solve_ik(goal.matrix[None], tool="poke_tip")[0][0].numpy(),
-        )
+            here, planned.kinematics.solve_ik(goal.matrix[None], seeds=here,
+                                              tool="poke_tip")[0][0].numpy())
         planned.move_to(goal, tool="poke_tip")
     finally:
         planned.world.remove("wall")
@@ -77,3 +79,32 @@ def test_targets_outside_the_configured_workspace_box_are_refused(planned):
     with pytest.raises(PlanningFailed) as failure:
         boxed.move_to(far, tool="poke_tip")
     assert failure.value.reason == "workspace"
+
+
+def test_a_press_that_would_drive_the_hand_into_the_scene_is_refused_before_it_runs(planned):
+    """A guarded move stops on force, not on the model: pressing beside a taller thing
+    would bring the hand down onto it, which only the check of the move's line can see."""
+    from probefield_sdk import GuardedMove
+
+    planned.move_to(Pose.approaching(top_of(planned, 0) + [0, 0, 0.05], [0, 0, -1]),
+                    tool="poke_tip")
+    press = GuardedMove(direction=[0, 0, -1], distance=0.07, speed=0.01, max_force=15.0,
+                        tool="poke_tip")
+    before = planned.backend.joint_positions()
+    hand_z = planned.kinematics.link_transforms_numpy(before[None])[
+        planned.kinematics.frame_index["hand"], 0][2, 3]
+    tip = planned.backend.tool_pose("poke_tip").position
+    # beside the tool, within the hand's reach but clear of the tip; its top just under
+    # the hand before the press, well above it at the press's end
+    ledge = trimesh.creation.box(extents=[0.1, 0.045, hand_z - 0.045])
+    ledge.apply_translation([tip[0], tip[1] - 0.0575, (hand_z - 0.045) / 2])
+    planned.world.add_mesh("ledge", ledge)
+    try:
+        with pytest.raises(PlanningFailed) as refused:
+            planned.guarded_move(press)
+    finally:
+        planned.world.remove("ledge")
+    assert refused.value.reason == "collision" and "act move" in str(refused.value)
+    np.testing.assert_allclose(planned.backend.joint_positions(), before, atol=1e-3)
+    trace = planned.guarded_move(press)  # without the ledge the same press runs
+    assert trace.stop_reason in ("force_limit", "travel_limit")

@@ -2,8 +2,9 @@
 
 A primitive says `move_to(pose, tool=...)`; here that becomes IK, a collision-checked joint
 path (with via-pose fallback) against the table and the field's mesh, and only then the
-backend's joint motions. Guarded moves and sensing go straight to the backend, whose own
-force and travel limits apply.
+backend's joint motions. A guarded move's line is checked first (the arm behind the tool
+must not meet the scene on its full travel), then goes to the backend, whose own force and
+travel limits apply; sensing goes straight to it.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planner import (
     PlannerSettings,
     PlanningFailed,
+    act_path,
     plan_joint_path,
     plan_transfer,
 )
@@ -89,6 +91,10 @@ class PlannedRobot:
         self.transfers += 1
 
     def guarded_move(self, move: GuardedMove) -> MotionTrace:
+        q = np.asarray(self.backend.joint_positions(), dtype=float)
+        act_path(self.kinematics, self.world, q, self.backend.tool_pose(move.tool),
+                 np.asarray(move.direction, dtype=float), move.distance, move.tool,
+                 self.settings)
         return self.backend.guarded_move(move)
 
     def read_wrench(self) -> NDArray:

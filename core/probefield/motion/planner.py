@@ -130,7 +130,7 @@ def plan_interaction(
     vias = _transfer_vias(kinematics, world, q0, q_pre, tool, s, measuring=tool)
     transfer = _waypoints(world, [q0, *vias, q_pre], s.max_step_rad)
     travel = standoff_m + act_distance_m
-    act = _act_path(kinematics, world, q_pre, pre, approach, travel, tool, s)
+    act = act_path(kinematics, world, q_pre, pre, approach, travel, tool, s)
     return InteractionPlan(tool, transfer, pre, approach, travel, act, act[::-1].copy(),
                            tuple(vias))
 
@@ -422,14 +422,23 @@ def _waypoints(world: CollisionWorld, chain: list[NDArray], max_step: float) -> 
     return np.concatenate([parts[0], *[p[1:] for p in parts[1:]]])
 
 
-def _act_path(kinematics: ArmKinematics, world: CollisionWorld, q_pre: NDArray, pre: Pose,
-              approach: NDArray, travel: float, tool: str, s: PlannerSettings) -> NDArray:
-    """Joint waypoints of the full-travel act; the arm (not the tool) must stay free."""
+def act_path(kinematics: ArmKinematics, world: CollisionWorld, q_pre: NDArray, pre: Pose,
+             approach: NDArray, travel: float, tool: str, s: PlannerSettings) -> NDArray:
+    """Joint waypoints of the full-travel act from `q_pre` (`tool` at `pre`) along
+    `approach`; the arm behind the tool must stay free of everything, the tool may touch.
+
+    A guarded move stops on force, not on the model: a press beside a taller object drives
+    the hand down with the tip, and what the hand meets on the way is only felt once it is
+    hit. Refused before it runs instead."""
     end = pre.offset(travel, approach).matrix
     ik = DifferentialIK(kinematics, tool)
     path = np.concatenate([q_pre[None], ik.cartesian_path(q_pre, end, s.act_steps)])
-    if world.in_collision_batch(path, allowed=TOOL_LINKS, margin=0.0).any():
-        raise PlanningFailed("collision", "the arm would collide during the act move")
+    hits = world.in_collision_batch(path, allowed=TOOL_LINKS, margin=0.0)
+    if hits.any():
+        first = int(np.argmax(hits))
+        raise PlanningFailed("collision", f"the arm behind the {tool} would meet the scene "
+                             f"{travel * first / max(len(path) - 1, 1) * 100:.1f} cm into "
+                             f"the {travel * 100:.1f} cm act move")
     return path
 
 
