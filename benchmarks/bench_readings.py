@@ -86,7 +86,7 @@ def summarise(out: Path, relabel: bool = False) -> dict[str, Any]:
         config = yaml.safe_load(config_path.read_text())
         scene = load_scene(scene_name(config)).scene
         stiffness = {o.name: o.physics.stiffness_n_per_m for o in scene.objects}
-        group = groups[family(scene_name(config)), str(config.get("strategy"))]
+        group = groups[family(scene_name(config)), _strategy(config)]
         for line in lines.read_text().splitlines():
             entry = json.loads(line)
             label, truth = entry.get("label"), entry.get("truth")
@@ -114,6 +114,13 @@ def summarise(out: Path, relabel: bool = False) -> dict[str, Any]:
                 if spring is not None and 700.0 <= spring <= 1500.0:
                     group["springs"].append((spring, slope, label["name"], truth))
     return {f"{fam} / {strategy}": _row(g) for (fam, strategy), g in sorted(groups.items())}
+
+
+def _strategy(config: dict[str, Any]) -> str:
+    """The strategy with its options, so cells of a bench that swept them stay apart."""
+    options = config.get("strategy_options") or {}
+    named = ", ".join(f"{k}={v}" for k, v in sorted(options.items()))
+    return str(config.get("strategy")) + (f" ({named})" if named else "")
 
 
 def _spring_under(scene: Any, point: list[float], stiffness: dict[str, float | None]
