@@ -136,11 +136,11 @@ class ModeManifest(_Strict):
     boundary_readings: bool = Field(
         default=False,
         description="True when a reading on the edge between two regions of the map is as "
-        "clean as one inside a region (a sensor that only looks at a spot, like the "
-        "spectrometer): the entropy strategy then keeps the ridge of uncertainty along the "
-        "map's class boundaries, where such readings move a boundary to its true place. "
-        "False (poke, push): that ridge is suppressed, since acting there may straddle two "
-        "objects.",
+        "clean as one inside a region (a sensor that reads a point, not an area): the "
+        "entropy strategy then keeps the ridge of uncertainty along the map's class "
+        "boundaries, where such readings move a boundary to its true place. False (poke, "
+        "push, and the spectrometer, whose 4 cm spot mixes both sides of an edge): that "
+        "ridge is suppressed, since a reading there straddles two regions.",
     )
     needs: list[str] = Field(
         default_factory=list, description="Robot capabilities required, e.g. ['wrench']."

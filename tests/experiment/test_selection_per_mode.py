@@ -22,11 +22,20 @@ def _strategy(mode: str, **options):
     return active.strategy.strategy
 
 
-@pytest.mark.parametrize(("mode", "suppression"), [("spectro", "none"), ("poke", "erode"),
-                                                    ("push", "erode")])
-def test_a_mode_that_reads_cleanly_on_a_boundary_keeps_the_entropy_ridge(
-        mode: str, suppression: str) -> None:
-    assert _strategy(mode).suppression == suppression
+@pytest.mark.parametrize("mode", ["spectro", "poke", "push"])
+def test_a_built_in_mode_has_the_entropy_ridge_along_boundaries_eroded(mode: str) -> None:
+    """None of them reads cleanly on a boundary: a poke or a push may straddle two objects,
+    the spectrometer's 4 cm spot reads a mixture of both sides."""
+    assert _strategy(mode).suppression == "erode"
+
+
+def test_a_mode_that_reads_cleanly_on_a_boundary_keeps_the_entropy_ridge() -> None:
+    from probefield.selection.strategies import EntropyStrategy
+
+    point_reader = type("Manifest", (), {"boundary_readings": True})()
+    strategy = EntropyStrategy()
+    strategy.for_mode(point_reader)
+    assert strategy.suppression == "none"
 
 
 def test_the_run_configs_suppression_wins_over_the_modes() -> None:

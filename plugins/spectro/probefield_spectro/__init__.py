@@ -29,7 +29,10 @@ MANIFEST = ModeManifest(
     label_space=CategoricalLabels(classes=list(MATERIALS), background=BACKGROUND),
     loss="cross_entropy",
     needs=["spectrometer"],
-    boundary_readings=True,
+    # not clean on a boundary: the AS7265x integrates a spot 4.1 cm across at its standoff,
+    # and on a boundary it reads a mixture of both sides about as surely as a pure one
+    # (docs/simulation.md); the entropy ridge along the map's boundaries is eroded away
+    boundary_readings=False,
     sensor="probefield_spectro.sensor:SpectrometerSensor",
     primitive="probefield_spectro.primitive:HoverAndRead",
     feasibility="probefield_spectro.feasibility:FacingFlatSurface",
