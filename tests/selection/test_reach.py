@@ -105,3 +105,23 @@ def test_a_surface_already_read_does_not_draw_the_reading_back():
     chosen = ReachStrategy(suppression="erode").choose({**maps, "measured": measured},
                                                        allowed, rng)
     assert inside(chosen, *unread)
+
+
+def test_the_table_adds_no_uncertain_mass():
+    """The host labels the table, so its score (the coverage term far from every reading,
+    about 0.5) is no surface a reading settles: a cloth that looks like the table must not
+    win on the table's score, only on its own."""
+    maps = table_view()
+    maps["entropy"][:] = 0.5
+    table = np.ones((H, W), bool)
+    like_table, red = (slice(10, 30), slice(5, 25)), (slice(8, 34), slice(45, 72))
+    for rows, cols in (like_table, red):
+        put_object(maps, rows, cols, 0.8, (90, 90, 90) if cols is like_table[1] else
+                   (200, 40, 40))
+        maps["points"][rows, cols, 2] = 0.003  # cloths: flat on the table
+        table[rows, cols] = False
+    allowed = ~table
+    rng = np.random.default_rng(0)
+    assert inside(ReachStrategy(suppression="erode").choose(maps, allowed, rng), *like_table)
+    chosen = ReachStrategy(suppression="erode").choose({**maps, "table": table}, allowed, rng)
+    assert inside(chosen, *red)

@@ -49,14 +49,20 @@ class ViewMaps:
     rgb: NDArray[np.uint8]
     depth: NDArray
     heads: dict[str, HeadMaps] = field(default_factory=dict)
+    #: pixels that are the table top (the table model's verdict, else the rendered plane)
+    table: NDArray[np.bool_] | None = None
 
     def strategy_maps(self, head: str) -> dict[str, NDArray]:
-        """The maps a selection strategy reads (`entropy`/`uncertainty`, `rgb`, `depth`, and
-        the surface's world `points`, NaN where the surface is not valid)."""
+        """The maps a selection strategy reads (`entropy`/`uncertainty`, `rgb`, `depth`,
+        the surface's world `points`, NaN where the surface is not valid, and `table` where
+        known: the host labels those pixels itself, so no reading teaches them)."""
         maps = self.heads[head]
         key = "entropy" if maps.probabilities is not None else "uncertainty"
         points = np.where(self.surface.valid[..., None], self.surface.points, np.nan)
-        return {key: maps.score, "rgb": self.rgb, "depth": self.depth, "points": points}
+        out = {key: maps.score, "rgb": self.rgb, "depth": self.depth, "points": points}
+        if self.table is not None:
+            out["table"] = self.table
+        return out
 
 
 def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table_height: float,
@@ -105,6 +111,7 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
         plane, off = verdict.table, verdict.off_table
     else:
         plane, off = table_plane(heights, surface.normals), None
+    out.table = np.asarray(plane, dtype=bool) & surface.valid
     breaks, iterations = None, 0
     if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
         breaks = view_breaks(view.frame, view.step(width))

@@ -12,7 +12,9 @@ information density does it (Settles & Craven 2008):
 
 where H is the map's normalised entropy (or a continuous head's ensemble spread), H' the
 same after the mode's boundary suppression (so a reading is still taken where it is
-clean), and K a Gaussian kernel in 3D distance and in CIELAB colour, the two things along
+clean), q runs over the pixels off the table (the host labels the table; its score is
+the coverage term, which no reading settles), and K a Gaussian kernel in 3D distance and in
+CIELAB colour, the two things along
 which the field spreads a label. Its length scale defaults to the field's own: the
 positional encoding (std 30 on x / 10) varies over about 5 cm. U(q) is the share of q's
 surface that no earlier reading of this head has reached (`measured` in the maps): where
@@ -53,15 +55,17 @@ def unread_share(points: NDArray, measured: NDArray, length_m: float) -> NDArray
 
 def uncertain_mass(points: NDArray, lab: NDArray, entropy: NDArray, valid: NDArray,
                    length_m: float, colour_lab: float, stride: int,
-                   sample_stride: int) -> NDArray[np.float64]:
+                   sample_stride: int,
+                   sources: NDArray | None = None) -> NDArray[np.float64]:
     """sum_q K(p, q) H(q) / N for every pixel p (NaN off `valid`), evaluated on a grid of
-    `stride` and filled to full size; q runs over valid pixels on a `sample_stride` grid."""
+    `stride` and filled to full size; q runs over `sources` (default: the valid pixels)
+    on a `sample_stride` grid."""
     h, w = entropy.shape
     # one feature per pixel whose squared distance is the kernel's exponent
     features = np.concatenate([points / length_m, lab / colour_lab], axis=-1).astype(np.float32)
     sample = np.zeros_like(valid)
     sample[::sample_stride, ::sample_stride] = True
-    sample &= valid
+    sample &= valid if sources is None else valid & np.asarray(sources, dtype=bool)
     out = np.full((h, w), np.nan)
     if not sample.any():
         return out
@@ -115,8 +119,13 @@ class ReachStrategy(EntropyStrategy):
         lab[..., 1:] -= 128.0
         h = np.where(valid, raw, 0.0) * unread_share(points, view_maps.get(
             "measured", np.zeros((0, 3))), self.length_m)
+        # the table is labelled by the host, not by readings: its score (the coverage term
+        # far from every reading) is no surface a reading would settle
+        table = view_maps.get("table")
+        sources = None if table is None else valid & ~np.asarray(table, dtype=bool)
         mass = uncertain_mass(np.where(valid[..., None], points, 0.0), lab, h, valid,
-                              self.length_m, self.colour_lab, self.stride, self.sample_stride)
+                              self.length_m, self.colour_lab, self.stride, self.sample_stride,
+                              sources)
         local = self.suppressed(raw)
         score = np.where(valid, local * np.nan_to_num(mass), np.nan)
         self._cache = (entropy, score)
