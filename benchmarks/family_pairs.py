@@ -4,7 +4,7 @@
 at 10 and 20 interactions with intervals that do not overlap") sometimes needs rows that two
 benches ran, e.g. when one strategy's cells were re-run on a later commit that changes
 nothing on its path. This prints, per family and at 10 / 20 / the last interaction, each
-strategy's mean final mIoU with the 95 % t-interval over scenes the bench uses, whether the
+strategy's mean mIoU with the 95 % t-interval over scenes that the bench uses, whether the
 intervals are apart, and the paired difference by scene.
 
     python benchmarks/family_pairs.py A.json:entropy[:KEY=VALUE] B.json:random \

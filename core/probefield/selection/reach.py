@@ -13,12 +13,12 @@ information density does it (Settles & Craven 2008):
 where H is the map's normalised entropy (or a continuous head's ensemble spread), H' the
 same after the mode's boundary suppression (so a reading is still taken where it is
 clean), q runs over the pixels off the table (the host labels the table; its score is
-the coverage term, which no reading settles), and K a Gaussian kernel in 3D distance and in
-CIELAB colour, the two things along
-which the field spreads a label. Its length scale defaults to the field's own: the
-positional encoding (std 30 on x / 10) varies over about 5 cm. U(q) is the share of q's
-surface that no earlier reading of this head has reached (`measured` in the maps): where
-the map stays unsure beside a reading, a second reading there mostly repeats the first.
+the coverage term, which no reading settles), and K a Gaussian kernel in 3D distance and
+in CIELAB colour, the two things along which the field spreads a label. Its length scale
+defaults to the field's own: the positional encoding (std 30 on x / 10) varies over about
+5 cm. U(q) is the share of q's surface that no earlier reading of this head has reached
+(`measured` in the maps): where the map stays unsure beside a reading, a second reading
+there mostly repeats the first.
 
 Travel: among candidates within `travel_tie` of the best score, the one nearest the arm's
 tool is taken first (`tool_point` in the maps, when the loop gives it), since each metre
@@ -122,7 +122,7 @@ class ReachStrategy(EntropyStrategy):
         # the table is labelled by the host, not by readings: its score (the coverage term
         # far from every reading) is no surface a reading would settle
         table = view_maps.get("table")
-        sources = None if table is None else valid & ~np.asarray(table, dtype=bool)
+        sources = None if table is None else ~np.asarray(table, dtype=bool)
         mass = uncertain_mass(np.where(valid[..., None], points, 0.0), lab, h, valid,
                               self.length_m, self.colour_lab, self.stride, self.sample_stride,
                               sources)
