@@ -19,9 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
-from probefield.bench.summary import at, family_of
+from probefield.bench.summary import at, ci95, family_of
 
 
 def scene_scores(spec: str) -> tuple[str, dict[str, tuple[float, float, float]]]:
@@ -41,9 +40,10 @@ def scene_scores(spec: str) -> tuple[str, dict[str, tuple[float, float, float]]]
 
 
 def interval(values: list[float]) -> tuple[float, float, float]:
-    v = np.asarray(values, dtype=float)
-    half = float(stats.t.ppf(0.975, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
-    return float(v.mean()), float(v.mean()) - half, float(v.mean()) + half
+    """(mean, low, high): the bench's own 95 % t-interval (`ci95`), so "apart" here is
+    the same test the bench's targets make."""
+    mean, half = float(np.mean(values)), ci95(values) or 0.0
+    return mean, mean - half, mean + half
 
 
 def main() -> None:

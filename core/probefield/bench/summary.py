@@ -62,7 +62,7 @@ def table_rows(results: Mapping[Cell, Mapping[str, Any]]) -> list[dict[str, Any]
             if scene.startswith(GENERATED):
                 row["scenes"] = len({c.scene for c, _ in runs})
                 for k in ("final", "at_10", "at_20"):
-                    row[f"{k}_ci95"] = _ci95(
+                    row[f"{k}_ci95"] = ci95(
                         [m.get(key) if k == "final" else at(m.get("curve", []), key,
                                                            int(k[3:]))
                          for _, m in runs])
@@ -79,7 +79,7 @@ def family_of(scene: str) -> str:
     return ":".join(scene.split(":")[:2]) if scene.startswith(GENERATED) else scene
 
 
-def _ci95(values: list[Any]) -> float | None:
+def ci95(values: list[Any]) -> float | None:
     """The half-width of a 95 % t-interval of the mean (None for fewer than 2 values)."""
     values = [float(v) for v in values if v is not None and np.isfinite(v)]
     if len(values) < 2:
