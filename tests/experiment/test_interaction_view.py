@@ -12,7 +12,7 @@ from probefield.experiment.run_state import RunState
 from probefield.experiment.scan import interaction_view_first
 from probefield.experiment.scene_changes import SceneUpdate
 from probefield.maps.table_model import TableModel
-from probefield.motion.planner import PlanningFailed
+from probefield.motion.planner import NO_CLEAR_PATH, PlanningFailed
 
 
 def view(q: float, robot_fraction: float, valid: float = 1.0) -> ScanView:
@@ -38,13 +38,14 @@ def test_without_it_the_view_that_sees_least_of_the_arm_and_most_of_the_scene() 
 class _Planner:
     """Plans between named poses; the pairs in `blocked` have no checked transfer."""
 
-    def __init__(self, start: float, blocked: set[tuple[float, float]]) -> None:
-        self.at, self.blocked, self.moves = start, blocked, []
+    def __init__(self, start: float, blocked: set[tuple[float, float]],
+                 reason: str = "collision") -> None:
+        self.at, self.blocked, self.moves, self.reason = start, blocked, [], reason
 
     def move_joints(self, goal) -> None:
         to = float(np.asarray(goal)[0])
         if (self.at, to) in self.blocked:
-            raise PlanningFailed("collision", f"no transfer {self.at} -> {to}")
+            raise PlanningFailed(self.reason, f"no transfer {self.at} -> {to}")
         self.moves.append(to)
         self.at = to
 
@@ -58,6 +59,15 @@ def test_no_way_back_from_here_goes_by_way_of_another_scan_view() -> None:
     planner = _Planner(start=9.0, blocked={(9.0, 0.0), (9.0, 1.0)})
     _return(planner, [view(0, 0.0), view(1, 0.0), view(2, 0.0)])
     assert planner.moves == [2.0, 0.0] and planner.at == 0.0
+
+
+def test_no_clear_path_from_a_side_face_still_tries_the_other_scan_views() -> None:
+    """The planner says `no_clear_path` when the transfer after a retract fails; a scan
+    view on the arm's side may still be reachable (gen:material:2's second reading stopped
+    a run as stuck with a checked way to view 1 open)."""
+    planner = _Planner(start=9.0, blocked={(9.0, 0.0)}, reason=NO_CLEAR_PATH)
+    _return(planner, [view(0, 0.0), view(1, 0.0), view(2, 0.0)])
+    assert planner.moves == [1.0, 0.0] and planner.at == 0.0
 
 
 def test_with_no_way_at_all_the_arm_is_left_where_it_is() -> None:

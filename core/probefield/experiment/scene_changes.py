@@ -26,7 +26,7 @@ from probefield.feasibility.unreadable import READING_FAILURES, mask_unreadable
 from probefield.field.trainer import FieldTrainer
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.motion.planner import NO_CLEAR_PATH, PlanningFailed
+from probefield.motion.planner import PlanningFailed
 from probefield.record.interaction import Interaction
 from probefield_sdk import MotionFailed
 
@@ -52,19 +52,20 @@ class SceneUpdate:
 
         When the planner finds no transfer from here, the other scan views, poses the arm
         reached clear of everything, serve as vias: a checked transfer to one, then from
-        it to the view. There is no unchecked fallback: when nothing is found (or the arm
-        cannot leave a contact, `no_clear_path`) the arm stays where it is, and the loop
-        ends the run as `stuck`. A backend that stops a planned motion on an unexpected
-        contact leaves the arm in that contact: one more planned try starts from there,
-        retracting first.
+        it to the view. They are tried after a `no_clear_path` refusal too: the planner
+        gives that reason whenever the transfer that follows a retract fails, and the arm
+        that reached a side face with its base turned far round often has a checked way to
+        a scan view on that side when it has none straight to the interaction view. There
+        is no unchecked fallback: when nothing is found the arm stays where it is, and the
+        loop ends the run as `stuck`. A backend that stops a planned motion on an
+        unexpected contact leaves the arm in that contact: one more planned try starts
+        from there, retracting first.
         """
         goal = state.views[0].q
         try:
             self.robot.move_joints(goal)
             return
         except PlanningFailed as exc:
-            if exc.reason == NO_CLEAR_PATH:
-                raise
             refused = exc
         except MotionFailed as exc:
             log.warning("return to the view stopped (%s); planning again from here", exc)
