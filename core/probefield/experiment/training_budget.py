@@ -20,6 +20,11 @@ from probefield.field.trainer import FieldTrainer
 
 log = logging.getLogger(__name__)
 
+#: `phase_s` key of the motion's training that the thread fell behind on and that runs
+#: after the motion in the simulator; not in `RunState.robot_s` (on the arm it is the
+#: thread's, while the arm moves).
+MOVING_TRAIN = "train_moving"
+
 
 @dataclass
 class MotionTime:
@@ -76,6 +81,8 @@ class TrainingBudget:
             owed = budget()
             log.debug("training while the arm moved: %d of %d steps", done, owed)
             if owed > done:
+                # steps a real arm's thread trains during the motion itself: the simulator
+                # only stepped faster than real time, so the arm does not wait on them
                 start = time.perf_counter()
                 self.trainer.train(iterations=owed - done)
-                self.phase_s["train"] += time.perf_counter() - start
+                self.phase_s[MOVING_TRAIN] += time.perf_counter() - start
