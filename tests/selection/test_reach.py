@@ -125,3 +125,43 @@ def test_the_table_adds_no_uncertain_mass():
     assert inside(ReachStrategy(suppression="erode").choose(maps, allowed, rng), *like_table)
     chosen = ReachStrategy(suppression="erode").choose({**maps, "table": table}, allowed, rng)
     assert inside(chosen, *red)
+
+
+def test_a_metal_object_the_depth_camera_misses_still_counts_its_surface():
+    """A specular sphere is mostly a depth hole in the capture: the arm can act only on
+    the few pixels with depth, but a reading there settles the whole sphere the field
+    renders (and the map is scored on). Counted from the capture's depth alone its mass
+    was nil, and a confidently mapped box next to it drew every reading (gen:material:9:
+    22 of 30 readings on the cardboard, the metal sphere never read)."""
+    maps = table_view()
+    maps["entropy"][:] = 0.5  # the coverage term on the table and the unread sphere
+    table = np.ones((H, W), bool)
+    box, sphere = (slice(5, 50), slice(5, 45)), (slice(20, 34), slice(58, 72))
+    put_object(maps, *box, 0.08, (150, 110, 70))
+    put_object(maps, *sphere, 0.5, (180, 180, 185))
+    for rows, cols in (box, sphere):
+        table[rows, cols] = False
+    field_points = maps["points"].copy()
+    maps["points"][sphere] = np.nan  # a hole but for a few lone pixels of depth
+    for r, c in ((25, 63), (27, 65), (29, 67)):
+        maps["points"][r, c] = field_points[r, c]
+    allowed = ~table & np.isfinite(maps["points"]).all(-1)
+    rng = np.random.default_rng(0)
+    seen = {**maps, "table": table}
+    assert inside(ReachStrategy(suppression="erode").choose(seen, allowed, rng), *box)
+    chosen = ReachStrategy(suppression="erode").choose(
+        {**seen, "field_points": field_points}, allowed, rng)
+    assert inside(chosen, *sphere) and allowed[chosen]
+
+
+def test_a_lone_pixel_of_depth_in_a_hole_is_scored_on_its_surface():
+    """The mass is evaluated on a coarse grid and filled from each cell's corner; a pixel
+    with depth whose corner is a hole must still get the mass of the surface it is on."""
+    maps = table_view()
+    sphere = (slice(20, 34), slice(58, 72))
+    put_object(maps, *sphere, 0.5, (180, 180, 185))
+    field_points = maps["points"].copy()
+    maps["points"][sphere] = np.nan
+    maps["points"][27, 65] = field_points[27, 65]  # (26, 64), its cell's corner, is a hole
+    score = ReachStrategy(suppression="none").scores({**maps, "field_points": field_points})
+    assert score[27, 65] > 0

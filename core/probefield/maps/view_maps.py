@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield.camera.rgbd import back_project
 from probefield.camera.scan_view import ScanView
 from probefield.field.geometry import surface_maps
 from probefield.field.heads import HeadSpec
@@ -51,17 +52,23 @@ class ViewMaps:
     heads: dict[str, HeadMaps] = field(default_factory=dict)
     #: pixels that are the table top (the table model's verdict, else the rendered plane)
     table: NDArray[np.bool_] | None = None
+    #: the field's surface in world coordinates wherever it renders, the capture's depth
+    #: holes included (NaN where it does not): what the map covers and is scored on
+    field_points: NDArray | None = None
 
     def strategy_maps(self, head: str) -> dict[str, NDArray]:
         """The maps a selection strategy reads (`entropy`/`uncertainty`, `rgb`, `depth`,
-        the surface's world `points`, NaN where the surface is not valid, and `table` where
-        known: the host labels those pixels itself, so no reading teaches them)."""
+        the surface's world `points`, NaN where the surface is not valid, `table` where
+        known: the host labels those pixels itself, so no reading teaches them, and
+        `field_points`, the field's surface where the capture has depth holes too)."""
         maps = self.heads[head]
         key = "entropy" if maps.probabilities is not None else "uncertainty"
         points = np.where(self.surface.valid[..., None], self.surface.points, np.nan)
         out = {key: maps.score, "rgb": self.rgb, "depth": self.depth, "points": points}
         if self.table is not None:
             out["table"] = self.table
+        if self.field_points is not None:
+            out["field_points"] = self.field_points
         return out
 
 
@@ -112,6 +119,8 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
     else:
         plane, off = table_plane(heights, surface.normals), None
     out.table = np.asarray(plane, dtype=bool) & surface.valid
+    out.field_points = np.where(rendered.valid[..., None], back_project(
+        np.where(rendered.valid, rendered.depth, 0.0), view.frame.pose, intr), np.nan)
     breaks, iterations = None, 0
     if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
         breaks = view_breaks(view.frame, view.step(width))

@@ -13,7 +13,9 @@ information density does it (Settles & Craven 2008):
 where H is the map's normalised entropy (or a continuous head's ensemble spread), H' the
 same after the mode's boundary suppression (so a reading is still taken where it is
 clean), q runs over the pixels off the table (the host labels the table; its score is
-the coverage term, which no reading settles), and K a Gaussian kernel in 3D distance and
+the coverage term, which no reading settles) where the field renders a surface, the
+capture's depth holes included (a metal sphere the depth camera misses is still surface a
+reading on its few pixels of depth settles), and K a Gaussian kernel in 3D distance and
 in CIELAB colour, the two things along which the field spreads a label. Its length scale
 defaults to the field's own: the positional encoding (std 30 on x / 10) varies over about
 5 cm. U(q) is the share of q's surface that no earlier reading of this head has reached
@@ -58,14 +60,14 @@ def uncertain_mass(points: NDArray, lab: NDArray, entropy: NDArray, valid: NDArr
                    sample_stride: int,
                    sources: NDArray | None = None) -> NDArray[np.float64]:
     """sum_q K(p, q) H(q) / N for every pixel p (NaN off `valid`), evaluated on a grid of
-    `stride` and filled to full size; q runs over `sources` (default: the valid pixels)
-    on a `sample_stride` grid."""
+    `stride` and filled to full size; q runs over `sources` (default: the valid pixels;
+    `points` must be finite on them) on a `sample_stride` grid."""
     h, w = entropy.shape
     # one feature per pixel whose squared distance is the kernel's exponent
     features = np.concatenate([points / length_m, lab / colour_lab], axis=-1).astype(np.float32)
     sample = np.zeros_like(valid)
     sample[::sample_stride, ::sample_stride] = True
-    sample &= valid if sources is None else valid & np.asarray(sources, dtype=bool)
+    sample &= valid if sources is None else np.asarray(sources, dtype=bool)
     out = np.full((h, w), np.nan)
     if not sample.any():
         return out
@@ -114,18 +116,27 @@ class ReachStrategy(EntropyStrategy):
         raw = np.asarray(entropy, dtype=float)
         points = np.asarray(view_maps["points"], dtype=float)
         valid = np.isfinite(raw) & np.isfinite(points).all(-1)
+        # the surface a reading settles includes what the capture's depth missed (a metal
+        # sphere that is nearly all a specular hole): the map covers and is scored there,
+        # though the arm can only act where the capture has depth
+        surface = np.asarray(view_maps.get("field_points", points), dtype=float)
+        surface = np.where(valid[..., None], points, surface)
+        covered = np.isfinite(raw) & np.isfinite(surface).all(-1)
         lab = cv2.cvtColor(_as_uint8_rgb(view_maps["rgb"]), cv2.COLOR_RGB2LAB).astype(float)
         lab[..., 0] *= 100.0 / 255.0  # OpenCV's 8-bit L is scaled to 0..255
         lab[..., 1:] -= 128.0
-        h = np.where(valid, raw, 0.0) * unread_share(points, view_maps.get(
+        surface = np.where(covered[..., None], surface, 0.0)
+        h = np.where(covered, raw, 0.0) * unread_share(surface, view_maps.get(
             "measured", np.zeros((0, 3))), self.length_m)
         # the table is labelled by the host, not by readings: its score (the coverage term
         # far from every reading) is no surface a reading would settle
         table = view_maps.get("table")
-        sources = None if table is None else ~np.asarray(table, dtype=bool)
-        mass = uncertain_mass(np.where(valid[..., None], points, 0.0), lab, h, valid,
-                              self.length_m, self.colour_lab, self.stride, self.sample_stride,
-                              sources)
+        sources = covered if table is None else covered & ~np.asarray(table, dtype=bool)
+        # evaluated wherever the field has a surface: a pixel with depth fills from its
+        # grid cell's corner, which may be a hole (the few pixels of depth on a specular
+        # sphere all sat in cells whose corner was one, and scored nothing)
+        mass = uncertain_mass(surface, lab, h, covered, self.length_m, self.colour_lab,
+                              self.stride, self.sample_stride, sources)
         local = self.suppressed(raw)
         score = np.where(valid, local * np.nan_to_num(mass), np.nan)
         self._cache = (entropy, score)
