@@ -182,8 +182,8 @@ class RunConfig(_Model):
         default_factory=dict,
         description="Keyword options of the strategy (entropy: suppression "
         "clip|gaussian|erode|none, clip relative|absolute; unset, each mode's: 'none' for a "
-        "mode whose readings are clean on a boundary (spectro), else 'erode'; reach: those "
-        "and length_m, colour_lab, travel_tie).")
+        "mode whose readings are clean on a boundary (boundary_readings; none of the "
+        "built-ins), else 'erode'; reach: those and length_m, colour_lab, travel_tie).")
     preset: Literal["default", "paper"] = "default"
     seed: int = 0
     robot: RobotConfig = Field(
