@@ -23,9 +23,12 @@ def test_reach_knows_the_readings_so_far_and_where_the_tool_is(tmp_path, monkeyp
 
     monkeypatch.setattr(ReachStrategy, "scores", spying)
     metrics, _ = small_run(tmp_path / "reach", strategy="reach", interactions=3)
-    assert metrics["status"] == "finished" and metrics["successes"] == 3
-    counts = [len(measured) for _, measured in seen]
-    assert counts[0] == 0 and counts[-1] == 2  # the third choice knows both readings
+    assert metrics["status"] == "finished"
     lines = (tmp_path / "reach" / "interactions.jsonl").read_text().splitlines()
-    points = [json.loads(line)["point"] for line in lines]
-    assert np.allclose(seen[-1][1], points[:2])
+    entries = [json.loads(line) for line in lines]
+    assert entries[0]["success"] and entries[1]["success"]
+    counts = [len(measured) for _, measured in seen]
+    # the third choice knows both readings (whether the third press itself then reads is
+    # the world's: on tiny-test it slips off a soft block's edge, ideal models or not)
+    assert counts[0] == 0 and counts[-1] == 2
+    assert np.allclose(seen[-1][1], [e["point"] for e in entries[:2]])
