@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from probefield.camera.rgbd import Intrinsics, RGBDFrame
+from probefield.camera.rgbd import Intrinsics, RGBDFrame, back_project
 from probefield.maps.table_model import MIN_FLOOR_M, TableModel
+from probefield.maps.view_maps import hole_table
 
 H, W = 120, 160
 GREY = (200, 200, 196)
@@ -208,3 +209,34 @@ def test_every_tone_of_a_checkered_table_is_the_table_and_a_cloth_on_it_is_not()
         assert verdict.table[tone].mean() > 0.98 and verdict.not_actionable[tone].mean() > 0.98
     assert verdict.table[cloth].mean() < 0.01 and verdict.not_actionable[cloth].mean() < 0.05
     assert not verdict.table[box].any()
+
+
+def test_a_depth_hole_on_the_table_is_table_and_one_on_an_object_is_not() -> None:
+    """The depth camera leaves a hole along every object's edge; where the field renders
+    the table top there it is table (the host labels it, no reading settles it), where it
+    renders the box or the cloth it is not. Counted as unread surface, the ring drew
+    `reach`'s readings to objects' rims."""
+    frame = _scene()[0]
+    model = TableModel.fit([frame], table_height=0.0)
+    verdict = model.frame_masks(frame)
+    k = frame.intrinsics
+    field_points = back_project(frame.depth, frame.pose, (k.fx, k.fy, k.cx, k.cy))
+    # the capture loses a ring round the box, and the cloth's and the box's inner parts
+    ring = np.zeros((H, W), bool)
+    ring[37:83, 97:143] = True
+    ring[40:80, 100:140] = False
+    holes = ring.copy()
+    holes[50:60, 40:50] = True  # on the cloth
+    holes[55:65, 110:120] = True  # on the box
+    depth = np.where(holes, 0.0, frame.depth)
+    # the field's table sits 4 mm above the nominal plane (a hand-eye error)
+    shifted = field_points + np.array([0.0, 0.0, 0.004])
+    found = hole_table(shifted, depth, frame.rgb, verdict.table & ~holes, 0.0, model,
+                       verdict)
+    assert found[ring].all()
+    assert not found[50:60, 40:50].any(), "a hole on a burgundy cloth 4 mm up is no table"
+    assert not found[55:65, 110:120].any(), "a hole on a box 5 cm up is no table"
+    assert not found[~holes].any(), "pixels with depth are the table model's to judge"
+    # with no table model the height alone tells: the cloth, within the margin, is table
+    geometric = hole_table(shifted, depth, frame.rgb, verdict.table & ~holes, 0.0, None)
+    assert geometric[ring].all() and not geometric[55:65, 110:120].any()

@@ -255,6 +255,9 @@ class TableMasks:
     table: NDArray[np.bool_]
     off_table: NDArray[np.bool_]
     not_actionable: NDArray[np.bool_]
+    #: the table colour these verdicts were made with (the capture's own where it showed
+    #: enough table, else the scan's)
+    tones: tuple[Tone, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -313,9 +316,10 @@ class TableModel:
         low = known & (np.nan_to_num(h, nan=np.inf) <= self.margin_m)
         floor = known & (np.nan_to_num(h, nan=np.inf) <= self.floor_m)
         table, not_actionable = low, low | floor
+        tones: tuple[Tone, ...] = ()
         if self.tones:
-            lit, shadow = colour_distances(
-                rgb, table_tones(_near_plane_pixels(h, rgb)[0]) or self.tones)
+            tones = tuple(table_tones(_near_plane_pixels(h, rgb)[0])) or self.tones
+            lit, shadow = colour_distances(rgb, tones)
             # opened over everything measured, so the thin low rim of a tall object's side
             # stays joined to the rest of it and only lone pixels are cleared
             kernel = np.ones((SPECKLE_PX, SPECKLE_PX), np.uint8)
@@ -328,7 +332,21 @@ class TableModel:
             # within the noise of the plane only the colour tells a flat thing: one the
             # table cannot be even in shadow stays open to a mode
             not_actionable = table | (floor & ~off_shadow)
-        return TableMasks(table, known & ~table, not_actionable)
+        return TableMasks(table, known & ~table, not_actionable, tones)
+
+    def is_table(self, heights: NDArray, rgb: NDArray,
+                 tones: Sequence[Tone] | None = None) -> NDArray[np.bool_]:
+        """Where points of known `heights` above the plane (NaN: unknown) are the table top:
+        within the margin and of a table tone (`tones`, default the scan's), lit or in
+        shadow; by height alone with no tones. For surface the capture has no depth for,
+        which `masks` cannot judge: the field's own geometry in a depth hole along an
+        object's edge."""
+        low = np.nan_to_num(np.asarray(heights, dtype=float), nan=np.inf) <= self.margin_m
+        tones = self.tones if tones is None or not tones else tones
+        if not tones:
+            return low
+        lit, shadow = colour_distances(rgb, tones)
+        return low & (np.minimum(lit, shadow) <= MAX_COLOUR_DISTANCE)
 
     def frame_masks(self, frame: RGBDFrame, stride: int = 1) -> TableMasks:
         """`masks` of a frame at full resolution, sampled every `stride`-th pixel as the
@@ -338,7 +356,7 @@ class TableModel:
                                                          (k.fx, k.fy, k.cx, k.cy)))
         s = stride
         return TableMasks(full.table[::s, ::s], full.off_table[::s, ::s],
-                          full.not_actionable[::s, ::s])
+                          full.not_actionable[::s, ::s], full.tones)
 
 
 def _near_plane(depth: NDArray, rgb: NDArray, pose: NDArray, intrinsics: Intrinsics,

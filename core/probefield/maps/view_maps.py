@@ -24,7 +24,14 @@ from probefield.maps.depth_holes import fill_depth_holes
 from probefield.maps.edge_aware_map import diffuse_within, fill_breaks, surface_breaks
 from probefield.maps.frame_cache import FrameCache
 from probefield.maps.read_regions import unread_surfaces
-from probefield.maps.table_model import TableModel, above_table, restrict_table_class, table_plane
+from probefield.maps.table_model import (
+    TABLE_MARGIN_M,
+    TableMasks,
+    TableModel,
+    above_table,
+    restrict_table_class,
+    table_plane,
+)
 from probefield.maps.uncertainty import normalised_entropy
 from probefield_sdk import SurfaceMaps
 
@@ -55,18 +62,23 @@ class ViewMaps:
     #: the field's surface in world coordinates wherever it renders, the capture's depth
     #: holes included (NaN where it does not): what the map covers and is scored on
     field_points: NDArray | None = None
+    #: the capture's depth holes where the field's surface is the table top (the edge
+    #: dropout ringing every object): table the host labels, though `table` cannot say so
+    hole_table: NDArray[np.bool_] | None = None
 
     def strategy_maps(self, head: str) -> dict[str, NDArray]:
         """The maps a selection strategy reads (`entropy`/`uncertainty`, `rgb`, `depth`,
         the surface's world `points`, NaN where the surface is not valid, `table` where
-        known: the host labels those pixels itself, so no reading teaches them, and
-        `field_points`, the field's surface where the capture has depth holes too)."""
+        known: the host labels those pixels itself, so no reading teaches them, the depth
+        holes on the table top included, and `field_points`, the field's surface where the
+        capture has depth holes too)."""
         maps = self.heads[head]
         key = "entropy" if maps.probabilities is not None else "uncertainty"
         points = np.where(self.surface.valid[..., None], self.surface.points, np.nan)
         out = {key: maps.score, "rgb": self.rgb, "depth": self.depth, "points": points}
         if self.table is not None:
-            out["table"] = self.table
+            out["table"] = (self.table if self.hole_table is None
+                            else self.table | self.hole_table)
         if self.field_points is not None:
             out["field_points"] = self.field_points
         return out
@@ -113,6 +125,7 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
                            view.frame.pose, intr, table_height)
     heights = np.where(surface.valid, surface.height, np.nan)
     out = ViewMaps(view, rendered, surface, view.small(view.frame.rgb, width), depth)
+    verdict = None
     if table is not None:
         verdict = table.frame_masks(view.frame, view.step(width))
         plane, off = verdict.table, verdict.off_table
@@ -121,6 +134,8 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
     out.table = np.asarray(plane, dtype=bool) & surface.valid
     out.field_points = np.where(rendered.valid[..., None], back_project(
         np.where(rendered.valid, rendered.depth, 0.0), view.frame.pose, intr), np.nan)
+    out.hole_table = hole_table(out.field_points, depth, out.rgb, out.table, table_height,
+                                table, verdict)
     breaks, iterations = None, 0
     if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
         breaks = view_breaks(view.frame, view.step(width))
@@ -142,6 +157,34 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
             out.heads[name].score = np.where(rendered.valid,
                                              np.maximum(out.heads[name].score, far), 0.0)
     return out
+
+
+#: Fewest table pixels of a view whose field heights set the reference for its holes.
+MIN_REFERENCE_PX = 50
+
+
+def hole_table(field_points: NDArray, depth: NDArray, rgb: NDArray,
+               table_px: NDArray[np.bool_] | None, table_height: float,
+               table: TableModel | None, verdict: TableMasks | None = None
+               ) -> NDArray[np.bool_]:
+    """The capture's depth holes (`depth` not > 0) where the field's surface
+    (`field_points`, NaN where it renders none) is the table top (`ViewMaps.hole_table`).
+
+    The table model judges measured depth only, so the hole a depth camera leaves along
+    every object's edge was no one's table; counted as surface a reading settles, that
+    ring held half of `reach`'s uncertain mass on a generated material scene and drew
+    readings to the rims. The field's height there is taken from the view's own table
+    pixels `table_px` (the field's table may sit a few millimetres off the nominal one
+    under a hand-eye error) and judged with the capture's table colour (`verdict`'s)."""
+    hole = np.isfinite(field_points).all(-1) & ~(np.nan_to_num(depth) > 0)
+    if not hole.any():
+        return hole
+    heights = np.where(hole, field_points[..., 2], np.nan) - table_height
+    if table_px is not None and table_px.sum() >= MIN_REFERENCE_PX:
+        heights = heights - float(np.median(field_points[..., 2][table_px] - table_height))
+    if table is None:
+        return hole & (np.nan_to_num(heights, nan=np.inf) <= TABLE_MARGIN_M)
+    return hole & table.is_table(heights, rgb, verdict.tones if verdict else None)
 
 
 _BREAKS: FrameCache[NDArray[np.bool_]] = FrameCache()
