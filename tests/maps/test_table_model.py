@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from probefield.camera.rgbd import Intrinsics, RGBDFrame, back_project
+from probefield.field.geometry import surface_maps
 from probefield.maps.table_model import MIN_FLOOR_M, TableModel
 from probefield.maps.view_maps import hole_table
 
@@ -231,12 +232,14 @@ def test_a_depth_hole_on_the_table_is_table_and_one_on_an_object_is_not() -> Non
     depth = np.where(holes, 0.0, frame.depth)
     # the field's table sits 4 mm above the nominal plane (a hand-eye error)
     shifted = field_points + np.array([0.0, 0.0, 0.004])
-    found = hole_table(shifted, depth, frame.rgb, verdict.table & ~holes, 0.0, model,
-                       verdict)
+    # the caller's valid surface: the surface maps also drop the pixel round each hole
+    valid = surface_maps(depth, frame.pose, (k.fx, k.fy, k.cx, k.cy)).valid
+    found = hole_table(shifted, valid, frame.rgb, verdict.table & valid, 0.0, model, verdict)
     assert found[ring].all()
+    assert found[36, 96:144].all() and found[83, 96:144].all(), "the pixel round the hole"
     assert not found[50:60, 40:50].any(), "a hole on a burgundy cloth 4 mm up is no table"
     assert not found[55:65, 110:120].any(), "a hole on a box 5 cm up is no table"
-    assert not found[~holes].any(), "pixels with depth are the table model's to judge"
+    assert not found[valid].any(), "valid surface is the table model's to judge"
     # with no table model the height alone tells: the cloth, within the margin, is table
-    geometric = hole_table(shifted, depth, frame.rgb, verdict.table & ~holes, 0.0, None)
+    geometric = hole_table(shifted, valid, frame.rgb, verdict.table & valid, 0.0, None)
     assert geometric[ring].all() and not geometric[55:65, 110:120].any()

@@ -62,8 +62,8 @@ class ViewMaps:
     #: the field's surface in world coordinates wherever it renders, the capture's depth
     #: holes included (NaN where it does not): what the map covers and is scored on
     field_points: NDArray | None = None
-    #: the capture's depth holes where the field's surface is the table top (the edge
-    #: dropout ringing every object): table the host labels, though `table` cannot say so
+    #: where the field's surface is the table top outside the capture's valid surface (the
+    #: edge dropout ringing every object): table the host labels, though `table` cannot say so
     hole_table: NDArray[np.bool_] | None = None
 
     def strategy_maps(self, head: str) -> dict[str, NDArray]:
@@ -134,8 +134,8 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
     out.table = np.asarray(plane, dtype=bool) & surface.valid
     out.field_points = np.where(rendered.valid[..., None], back_project(
         np.where(rendered.valid, rendered.depth, 0.0), view.frame.pose, intr), np.nan)
-    out.hole_table = hole_table(out.field_points, depth, out.rgb, out.table, table_height,
-                                table, verdict)
+    out.hole_table = hole_table(out.field_points, surface.valid, out.rgb, out.table,
+                                table_height, table, verdict)
     breaks, iterations = None, 0
     if refine_iterations > 0 and any(s.kind == "categorical" for s in field_net.specs.values()):
         breaks = view_breaks(view.frame, view.step(width))
@@ -163,20 +163,22 @@ def render_view_maps(field_net: PropertyField, view: ScanView, width: int, table
 MIN_REFERENCE_PX = 50
 
 
-def hole_table(field_points: NDArray, depth: NDArray, rgb: NDArray,
+def hole_table(field_points: NDArray, valid: NDArray[np.bool_], rgb: NDArray,
                table_px: NDArray[np.bool_] | None, table_height: float,
                table: TableModel | None, verdict: TableMasks | None = None
                ) -> NDArray[np.bool_]:
-    """The capture's depth holes (`depth` not > 0) where the field's surface
-    (`field_points`, NaN where it renders none) is the table top (`ViewMaps.hole_table`).
+    """Where the field's surface (`field_points`, NaN where it renders none) lies outside
+    the capture's `valid` surface (its depth holes, and the pixel round each that the
+    surface maps drop) and is the table top (`ViewMaps.hole_table`).
 
-    The table model judges measured depth only, so the hole a depth camera leaves along
-    every object's edge was no one's table; counted as surface a reading settles, that
-    ring held half of `reach`'s uncertain mass on a generated material scene and drew
-    readings to the rims. The field's height there is taken from the view's own table
-    pixels `table_px` (the field's table may sit a few millimetres off the nominal one
-    under a hand-eye error) and judged with the capture's table colour (`verdict`'s)."""
-    hole = np.isfinite(field_points).all(-1) & ~(np.nan_to_num(depth) > 0)
+    The table model and the surface maps judge measured depth only, so the hole a depth
+    camera leaves along every object's edge was no one's table; counted as surface a
+    reading settles, that ring held half of `reach`'s uncertain mass on a generated
+    material scene and drew readings to the rims. The field's height there is taken from
+    the view's own table pixels `table_px` (the field's table may sit a few millimetres off
+    the nominal one under a hand-eye error) and judged with the capture's table colour
+    (`verdict`'s)."""
+    hole = np.isfinite(field_points).all(-1) & ~np.asarray(valid, dtype=bool)
     if not hole.any():
         return hole
     heights = np.where(hole, field_points[..., 2], np.nan) - table_height
