@@ -176,8 +176,10 @@ class RunConfig(_Model):
                                  "run stops as `mode_failing`, naming the mode: a bug will "
                                  "not fix itself, and the record stays resumable once the "
                                  "mode is fixed.")
-    strategy: str = Field("entropy", description="entropy, paper-clip, paper-gaussian, reach, "
-                          "random, segment or a plugin's.")
+    strategy: str = Field("reach", description="reach (the default: entropy times the "
+                          "uncertain surface a reading would settle), entropy (the paper's "
+                          "rule with each mode's boundary suppression), paper-clip, "
+                          "paper-gaussian, random, segment or a plugin's.")
     strategy_options: dict[str, Any] = Field(
         default_factory=dict,
         description="Keyword options of the strategy (entropy: suppression "
