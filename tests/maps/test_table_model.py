@@ -230,8 +230,9 @@ def test_a_depth_hole_on_the_table_is_table_and_one_on_an_object_is_not() -> Non
     holes[50:60, 40:50] = True  # on the cloth
     holes[55:65, 110:120] = True  # on the box
     depth = np.where(holes, 0.0, frame.depth)
-    # the field's table sits 4 mm above the nominal plane (a hand-eye error)
-    shifted = field_points + np.array([0.0, 0.0, 0.004])
+    # the field's table sits 12 mm above the nominal plane (a hand-eye error), over the
+    # margin: only the view's own table pixels tell where its table is
+    shifted = field_points + np.array([0.0, 0.0, 0.012])
     # the caller's valid surface: the surface maps also drop the pixel round each hole
     valid = surface_maps(depth, frame.pose, (k.fx, k.fy, k.cx, k.cy)).valid
     found = hole_table(shifted, valid, frame.rgb, verdict.table & valid, 0.0, model, verdict)
@@ -242,4 +243,5 @@ def test_a_depth_hole_on_the_table_is_table_and_one_on_an_object_is_not() -> Non
     assert not found[valid].any(), "valid surface is the table model's to judge"
     # with no table model the height alone tells: the cloth, within the margin, is table
     geometric = hole_table(shifted, valid, frame.rgb, verdict.table & valid, 0.0, None)
-    assert geometric[ring].all() and not geometric[55:65, 110:120].any()
+    assert geometric[ring].all() and geometric[50:60, 40:50].all()
+    assert not geometric[55:65, 110:120].any()

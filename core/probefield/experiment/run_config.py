@@ -185,7 +185,8 @@ class RunConfig(_Model):
         description="Keyword options of the strategy (entropy: suppression "
         "clip|gaussian|erode|none, clip relative|absolute; unset, each mode's: 'none' for a "
         "mode whose readings are clean on a boundary (boundary_readings; none of the "
-        "built-ins), else 'erode'; reach: those and length_m, colour_lab, travel_tie).")
+        "built-ins), else 'erode'; reach: those and length_m, colour_lab, travel_tie, "
+        "stride, sample_stride).")
     preset: Literal["default", "paper"] = "default"
     seed: int = 0
     robot: RobotConfig = Field(

@@ -186,7 +186,7 @@ def hole_table(field_points: NDArray, valid: NDArray[np.bool_], rgb: NDArray,
         heights = heights - float(np.median(field_points[..., 2][table_px] - table_height))
     if table is None:
         return hole & (np.nan_to_num(heights, nan=np.inf) <= TABLE_MARGIN_M)
-    return hole & table.is_table(heights, rgb, verdict.tones if verdict else None)
+    return hole & table.is_table(heights, rgb, None if verdict is None else verdict.tones)
 
 
 _BREAKS: FrameCache[NDArray[np.bool_]] = FrameCache()
