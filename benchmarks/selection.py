@@ -1,6 +1,7 @@
 """One selection step on a trained field: render, mask, rank, IK + path check.
 
     python benchmarks/selection.py [--scene rigidity-mix] [--train-s 10] [--steps 5]
+                                   [--strategy reach|entropy]
 
 Bar (issue 5, 2-core CPU): one selection step (render 160x120, sharpen the map at the
 capture's breaks as the loop does, mask, pick a feasible target with IK + path check) <= 1 s.
@@ -30,6 +31,7 @@ from probefield.maps.view_maps import view_breaks
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
 from probefield.plugin_host import load_plugins, shared_registry
+from probefield.selection.reach import ReachStrategy
 from probefield.selection.selection_step import select_target
 from probefield.selection.strategies import EntropyStrategy
 from probefield.sim.factory import make_sim_robot
@@ -45,6 +47,8 @@ def main() -> None:
     parser.add_argument("--scene", default="rigidity-mix")
     parser.add_argument("--train-s", type=float, default=10.0)
     parser.add_argument("--steps", type=int, default=5)
+    parser.add_argument("--strategy", choices=("reach", "entropy"), default="reach",
+                        help="reach (the run's default) or the paper's entropy rule")
     args = parser.parse_args()
     torch.set_num_threads(2)
 
@@ -63,7 +67,7 @@ def main() -> None:
     poke = build_mode(load_plugins(), "poke")
     feasibility = FeasibilityMask([poke.feasibility, OffTablePlane(), OffBoundaries(),
                                    ReachRule((0.0, 0.0), 0.8)])
-    strategy = EntropyStrategy()
+    strategy = ReachStrategy() if args.strategy == "reach" else EntropyStrategy()
     query = QueryMask((H, W))
     s = W / k.width
     small = (k.fx * s, k.fy * s, k.cx * s, k.cy * s)
@@ -84,14 +88,21 @@ def main() -> None:
                                REFINE_ITERATIONS)
         probs = fill_breaks(probs, breaks, view.valid, frames[0].depth[::4, ::4],
                             above_table(maps.height))
+        # what reach reads besides entropy: the surface's points, the field's where the
+        # capture has holes, and the table (here by height, the loop's table model aside)
+        points = np.where(maps.valid[..., None], maps.points, np.nan)
         chosen = select_target(maps, {"entropy": normalised_entropy(probs),
-                                      "rgb": view.colour, "depth": view.depth},
+                                      "rgb": view.colour, "depth": view.depth,
+                                      "points": points, "field_points": points,
+                                      "table": maps.valid & ~above_table(maps.height),
+                                      "measured": np.zeros((0, 3)),
+                                      "tool_point": np.array([0.4, 0.0, 0.4])},
                                strategy, feasibility, query, kinematics, world, q_now,
                                pre_contact, tool="poke_tip")
         times.append(time.perf_counter() - start)
         picks.append(None if chosen is None else (chosen.pixel, chosen.candidates))
-    print(f"selection step on {args.scene} (160x120, entropy on the sharpened map, poke rule "
-          f"+ reach/table/boundary, IK + path check): "
+    print(f"selection step on {args.scene} (160x120, {args.strategy} on the sharpened map, "
+          f"poke rule + reach/table/boundary, IK + path check): "
           f"median {statistics.median(times) * 1000:.0f} ms, "
           f"max {max(times) * 1000:.0f} ms over {args.steps} steps (bar <= 1000 ms)")
     print(f"picks (pixel, candidates ranked): {picks}")
