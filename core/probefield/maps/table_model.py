@@ -346,7 +346,7 @@ class TableModel:
         material scene, 25 to 36 more are table this way), and a table-tinted cloth's rim a few
         millimetres up, lost here, is a rim of a surface whose inside still counts."""
         low = np.nan_to_num(np.asarray(heights, dtype=float), nan=np.inf) <= self.margin_m
-        tones = self.tones if tones is None or not tones else tones
+        tones = tones or self.tones
         if not tones:
             return low
         lit, shadow = colour_distances(rgb, tones)

@@ -181,9 +181,11 @@ def hole_table(field_points: NDArray, valid: NDArray[np.bool_], rgb: NDArray,
     hole = np.isfinite(field_points).all(-1) & ~np.asarray(valid, dtype=bool)
     if not hole.any():
         return hole
-    heights = np.where(hole, field_points[..., 2], np.nan) - table_height
-    if table_px is not None and table_px.sum() >= MIN_REFERENCE_PX:
-        heights = heights - float(np.median(field_points[..., 2][table_px] - table_height))
+    z = field_points[..., 2]
+    reference = (float(np.median(z[table_px]))
+                 if table_px is not None and table_px.sum() >= MIN_REFERENCE_PX
+                 else table_height)
+    heights = np.where(hole, z, np.nan) - reference
     if table is None:
         return hole & (np.nan_to_num(heights, nan=np.inf) <= TABLE_MARGIN_M)
     return hole & table.is_table(heights, rgb, None if verdict is None else verdict.tones)
