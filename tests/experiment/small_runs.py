@@ -29,7 +29,8 @@ def small_run(out: Path, on_event: Any = None, **overrides: Any) -> tuple[dict, 
 
 #: The ideal models (`robot.ideal`), for tests of the loop's bookkeeping that need a given
 #: interaction to succeed or fail: the honest world fails a poke of its own now and then
-#: (seed 0 of tiny-test: the first press slips off an edge the young map misplaced).
+#: (with the entropy rule, seed 0 of tiny-test's first press slipped off an edge the young
+#: map misplaced; with `reach` before 24e670c its third did).
 IDEAL = {"robot.ideal": True}
 
 
