@@ -23,12 +23,11 @@ def test_reach_knows_the_readings_so_far_and_where_the_tool_is(tmp_path, monkeyp
 
     monkeypatch.setattr(ReachStrategy, "scores", spying)
     metrics, _ = small_run(tmp_path / "reach", strategy="reach", interactions=3)
-    assert metrics["status"] == "finished"
+    # all three read: before 24e670c the third went to a soft block's far edge, drawn by
+    # the depth holes round it, and slipped
+    assert metrics["status"] == "finished" and metrics["successes"] == 3
     lines = (tmp_path / "reach" / "interactions.jsonl").read_text().splitlines()
     entries = [json.loads(line) for line in lines]
-    assert entries[0]["success"] and entries[1]["success"]
     counts = [len(measured) for _, measured in seen]
-    # the third choice knows both readings (whether the third press itself then reads is
-    # the world's: on tiny-test it slips off a soft block's edge, ideal models or not)
-    assert counts[0] == 0 and counts[-1] == 2
+    assert counts[0] == 0 and counts[-1] == 2  # the third choice knows both readings
     assert np.allclose(seen[-1][1], [e["point"] for e in entries[:2]])
