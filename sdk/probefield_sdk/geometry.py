@@ -26,10 +26,19 @@ def unit(vector: FloatArray, eps: float = 1e-12) -> FloatArray:
 
 @dataclass(frozen=True)
 class Pose:
-    """A rigid transform: `position` (3,) and `rotation` (3, 3), world from local."""
+    """A rigid transform: `position` (3,) and `rotation` (3, 3), world from local.
+
+    `free_roll`, on a tool pose: what the tool does there does not depend on its turn about
+    its own z axis (a round tip, a sensor with a round spot), so the host may turn it to
+    whichever roll the arm reaches soonest. A rotation fixed by convention (`approaching`)
+    can ask the wrist for a half turn or more between a camera view and a target: on the
+    simulated Franka a poke's move out and its move back took about 7 s each with the
+    convention and about 4 s with the roll the wrist was near.
+    """
 
     position: FloatArray
     rotation: FloatArray = field(default_factory=lambda: np.eye(3))
+    free_roll: bool = False
 
     def __post_init__(self) -> None:
         position = np.asarray(self.position, dtype=float).reshape(3)
@@ -56,13 +65,15 @@ class Pose:
         return cls(matrix[:3, 3], matrix[:3, :3])
 
     @classmethod
-    def approaching(cls, position: FloatArray, approach: FloatArray) -> Pose:
+    def approaching(cls, position: FloatArray, approach: FloatArray, *,
+                    free_roll: bool = False) -> Pose:
         """A tool pose at `position` whose z axis points along `approach`.
 
         The roll about the approach axis follows one convention so poses for nearby targets
         look alike and IK seeds transfer: for a side approach the tool x axis points as
         close to world up as possible (the wrist camera, mounted along tool +x, stays above
         the tool and clear of the table); for a near-vertical approach it follows world x.
+        With `free_roll` that roll is only a default the host may turn away from.
         """
         z = unit(np.asarray(approach, dtype=float))
         if not np.any(z):
@@ -70,11 +81,13 @@ class Pose:
         ref = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.7 else np.array([1.0, 0.0, 0.0])
         x = unit(ref - z * (ref @ z))
         y = np.cross(z, x)
-        return cls(position, np.stack([x, y, z], axis=1))
+        return cls(position, np.stack([x, y, z], axis=1), free_roll)
 
     def offset(self, distance: float, along: FloatArray) -> Pose:
-        """The same orientation moved `distance` metres along world direction `along`."""
-        return Pose(self.position + distance * unit(np.asarray(along, dtype=float)), self.rotation)
+        """The same orientation (and `free_roll`) moved `distance` metres along world
+        direction `along`."""
+        return Pose(self.position + distance * unit(np.asarray(along, dtype=float)),
+                    self.rotation, self.free_roll)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ from probefield.experiment.run_state import RunState
 from probefield.maps.view_maps import ViewMaps
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
+from probefield.motion.tool_roll import roll_choices
 from probefield.motion.transfer_check import TransferCheck
 from probefield.record.interaction import Interaction
 from probefield.selection.selection_step import Selection, select_from_views
@@ -67,12 +68,16 @@ class TargetChooser:
         """The best feasible target the arm can reach without collision, or None.
         `state`: the run so far, whose readings a strategy may weigh (`reach`)."""
         tool = mode.approach(np.array([0.5, 0.0, 0.05]), np.array([-1.0, 0.0, 0.0]))[1]
+        turned_now = self.robot.tool_pose(tool).rotation
 
         def pose_for_target(point: np.ndarray, normal: np.ndarray) -> np.ndarray:
+            """The approach pose, or a free-roll one's rolls (the motion's `roll_choices`,
+            as the primitive's `move_to` will turn it from here)."""
             try:
-                return mode.approach(point, normal)[0].matrix
+                pose = mode.approach(point, normal)[0]
             except (InteractionFailed, ValueError):
                 return Pose([10.0, 0.0, 0.0]).matrix  # unreachable: the IK check rejects it
+            return np.stack([p.matrix for p in roll_choices(pose, turned_now)])
 
         # where the tool is now and where this head was read, for a strategy that weighs
         # travel and what earlier readings already taught (`reach`)
@@ -91,5 +96,5 @@ class TargetChooser:
             if chosen is not None or self.actionable_doubt(mode, maps, any_left=True) < 0:
                 break
         if chosen is not None:
-            self.robot.hint(tool, pose_for_target(chosen.point, chosen.normal), chosen.q)
+            self.robot.hint(tool, mode.approach(chosen.point, chosen.normal)[0], chosen.q)
         return chosen

@@ -152,6 +152,11 @@ def find_feasible(
     successes only, stopping at the first free one. Rejected candidates are marked in
     `query_mask` as 'invalid', 'no_ik' or 'collision'; candidates after the winner are left
     untouched since they were never fully checked.
+
+    `pose_for_target` gives one tool pose (4x4) or several alternatives for the same
+    target (k x 4 x 4, a free-roll tool's rolls): every alternative goes into the same IK
+    batch, and of those solved the one the arm reaches soonest from `q_current` (the
+    largest joint change, the duration of a joint move) is tried first.
     """
     q_current = _numpy(q_current).astype(float).reshape(-1)
     valid = np.asarray(maps.valid, dtype=bool)
@@ -168,18 +173,20 @@ def find_feasible(
                 reject(r, c, "invalid")
         if not usable:
             continue
-        poses = np.stack([
-            np.asarray(pose_for_target(maps.points[chunk[k]], maps.normals[chunk[k]]), float)
-            for k in usable
-        ])
-        q, success = kinematics.solve_ik(poses, seeds=q_current, tool=tool)
+        choices = [np.asarray(pose_for_target(maps.points[chunk[k]], maps.normals[chunk[k]]),
+                              float).reshape(-1, 4, 4) for k in usable]
+        owner = np.repeat(np.arange(len(usable)), [len(c) for c in choices])
+        q, success = kinematics.solve_ik(np.concatenate(choices), seeds=q_current, tool=tool)
         q, success = _numpy(q), _numpy(success).astype(bool).reshape(-1)
+        travel = np.abs(q - q_current).max(axis=-1)
         for j, k in enumerate(usable):
             r, c = chunk[k]
-            if not success[j]:
+            solved = np.flatnonzero((owner == j) & success)
+            if not len(solved):
                 reject(r, c, "no_ik")
-            elif world.path_collides(q_current, q[j]):
-                reject(r, c, "collision")
-            else:
-                return start + k, q[j]
+                continue
+            for row in solved[np.argsort(travel[solved], kind="stable")]:
+                if not world.path_collides(q_current, q[row]):
+                    return start + k, q[row]
+            reject(r, c, "collision")
     return None

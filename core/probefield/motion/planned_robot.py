@@ -23,6 +23,7 @@ from probefield.motion.planner import (
     plan_joint_path,
     plan_transfer,
 )
+from probefield.motion.tool_roll import roll_choices, same_but_roll
 from probefield.robot.backend import RobotBackend
 from probefield_sdk import GuardedMove, MotionTrace, Pose
 
@@ -44,19 +45,23 @@ class PlannedRobot:
         self.transfers = 0
         #: Joint motions sent to the backend, every one of them a checked path segment.
         self.checked_motions = 0
-        self._hints: list[tuple[str, NDArray, NDArray]] = []
+        self._hints: list[tuple[str, Pose, NDArray]] = []
 
-    def hint(self, tool: str, pose: NDArray, q: NDArray) -> None:
-        """Remember an IK solution `q` for `tool` at `pose` (4x4), found while selecting.
+    def hint(self, tool: str, pose: Pose, q: NDArray) -> None:
+        """Remember an IK solution `q` for `tool` at `pose`, found while selecting.
 
         IK is randomised: the selection's check found a collision-free solution, and the
-        primitive's `move_to` of that same pose reuses it rather than risk another.
+        primitive's `move_to` of that same pose reuses it rather than risk another. For a
+        free-roll pose "the same" is the same point and axis: the selection chose the roll.
         """
-        self._hints = [(tool, np.asarray(pose, float), np.asarray(q, float))]
+        self._hints = [(tool, pose, np.asarray(q, float))]
 
     def _hinted(self, tool: str, pose: Pose) -> NDArray | None:
-        for hint_tool, matrix, q in self._hints:
-            if hint_tool == tool and np.allclose(matrix, pose.matrix, atol=1e-6):
+        for hint_tool, hinted, q in self._hints:
+            if hint_tool != tool:
+                continue
+            if (same_but_roll(hinted, pose) if pose.free_roll
+                    else np.allclose(hinted.matrix, pose.matrix, atol=1e-6)):
                 return q
         return None
 
@@ -74,8 +79,20 @@ class PlannedRobot:
                 "workspace", f"{tool} target {pose.position.round(3).tolist()} is outside the "
                 f"workspace box {self.workspace[0].tolist()} .. {self.workspace[1].tolist()}",
             )
-        path = plan_transfer(self.kinematics, self.world, self.backend.joint_positions(), pose,
-                             tool, self.settings, goal_q=self._hinted(tool, pose))
+        hinted = self._hinted(tool, pose)
+        # a free-roll pose turns as little as it can from here; a roll past joint 7's
+        # limit gives way to the next (`roll_choices`)
+        rolls = ([pose] if hinted is not None
+                 else roll_choices(pose, self.backend.tool_pose(tool).rotation))
+        for k, rolled in enumerate(rolls):
+            try:
+                path = plan_transfer(self.kinematics, self.world, self.backend.joint_positions(),
+                                     rolled, tool, self.settings, goal_q=hinted)
+            except PlanningFailed as exc:
+                if exc.reason in ("no_ik", "collision") and k + 1 < len(rolls):
+                    continue
+                raise
+            break
         log.debug("transfer to %s with %d via(s)", pose.position.round(3), len(path) - 1)
         self._follow(path)
 

@@ -23,9 +23,11 @@ class HoverAndMeasure:
         self.settings = settings or TemperatureSettings()
 
     def approach_pose(self, target: InteractionTarget) -> tuple[Pose, str]:
-        """Where the measurement is taken: `standoff_m` off the surface, lens facing it."""
+        """Where the measurement is taken: `standoff_m` off the surface, lens facing it. The
+        lens sees a round spot, so the roll about its axis is free for the host to choose."""
         s = self.settings
-        return Pose.approaching(target.point + s.standoff_m * target.normal, -target.normal), TOOL
+        return Pose.approaching(target.point + s.standoff_m * target.normal, -target.normal,
+                                free_roll=True), TOOL
 
     def execute(self, robot: RobotContext, target: InteractionTarget, sensor: Sensor) -> Trace:
         s = self.settings

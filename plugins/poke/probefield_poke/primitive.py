@@ -38,9 +38,10 @@ class PokePrimitive:
         self.settings = settings
 
     def approach_pose(self, target: InteractionTarget) -> tuple[Pose, str]:
-        """The pre-contact pose: `standoff` above the target, tool axis pointing down."""
+        """The pre-contact pose: `standoff` above the target, tool axis pointing down. The
+        tip is round, so its roll is free: the host turns the wrist as little as it can."""
         s = self.settings
-        return Pose.approaching(target.point + s.standoff * UP, -UP), s.tool
+        return Pose.approaching(target.point + s.standoff * UP, -UP, free_roll=True), s.tool
 
     def execute(self, robot: RobotContext, target: InteractionTarget, sensor: Sensor) -> Trace:
         s = self.settings

@@ -44,9 +44,11 @@ class HoverAndRead:
         self.settings = settings or SpectroSettings()
 
     def approach_pose(self, target: InteractionTarget) -> tuple[Pose, str]:
-        """The reading pose: `standoff_m` along the normal, window facing the surface."""
+        """The reading pose: `standoff_m` along the normal, window facing the surface; the
+        spot is round, so the roll is the host's to choose."""
         s = self.settings
-        return Pose.approaching(target.point + s.standoff_m * target.normal, -target.normal), TOOL
+        return Pose.approaching(target.point + s.standoff_m * target.normal, -target.normal,
+                                free_roll=True), TOOL
 
     def execute(self, robot: RobotContext, target: InteractionTarget, sensor: Sensor) -> Trace:
         s = self.settings
@@ -62,8 +64,8 @@ class HoverAndRead:
         for index, offset in enumerate(offsets):
             if s.dither_m > 0.0 and index > 0:
                 try:
-                    robot.move_to(Pose(reading_pose.position + offset, reading_pose.rotation),
-                                  tool=TOOL)
+                    robot.move_to(Pose(reading_pose.position + offset, reading_pose.rotation,
+                                       reading_pose.free_roll), tool=TOOL)
                 except MotionFailed as exc:
                     # a spot moved aside that the host will not go to (a neighbour within
                     # its clearance) is not read; the target's own reading stands
