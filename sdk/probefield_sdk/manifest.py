@@ -16,7 +16,7 @@ from probefield_sdk.naming import MODE_ID_MAX_LENGTH, MODE_ID_PATTERN
 
 #: The SDK api version this package implements, "MAJOR.MINOR". A host accepts manifests of
 #: the same major version whose minor version is not newer than the one it was built with.
-API_VERSION = "1.4"
+API_VERSION = "1.5"
 
 #: Seconds the host waits for one sensor read unless a manifest sets `sensor_timeout_s`. The
 #: built-in sensors answer in milliseconds; a real spectrometer at its longest integration

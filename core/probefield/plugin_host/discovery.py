@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 ENTRY_POINT_GROUP = "probefield.modes"
 
 #: The SDK api the core is built against; manifests of api 1.0 .. 1.<minor> load.
-HOST_API = "1.4"
+HOST_API = "1.5"
 
 
 @dataclass(frozen=True)
