@@ -51,6 +51,9 @@ class RunState:
     rescans: int = 0
     #: The collision mesh the planner has now (None: the table box only).
     mesh: Any = None
+    #: The interaction view's latest capture: the planner keeps clear of what it shows and
+    #: the field's mesh loses what it sees through (`Survey.keep_clear_of`).
+    capture: Any = None
     #: The field trained on a new keyframe whose mesh is not extracted yet.
     mesh_stale: bool = False
     #: Wall seconds of earlier sessions of this run (`--resume`), and this one's start.

@@ -24,6 +24,7 @@ from probefield.field.geometry import extract_mesh
 from probefield.field.trainer import FieldTrainer
 from probefield.maps.capture_obstacle import capture_obstacle
 from probefield.maps.mesh_box import mesh_box
+from probefield.maps.seen_free_space import seen_through
 from probefield.maps.table_model import TableModel
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.planned_robot import PlannedRobot
@@ -34,6 +35,8 @@ log = logging.getLogger(__name__)
 
 #: The planner's obstacle of the latest capture after the robot changed the scene.
 CAPTURE = "capture"
+#: The collision world's name of the field's mesh.
+SCENE = "scene"
 
 
 class Survey:
@@ -78,10 +81,11 @@ class Survey:
                       else f"fitting geometry ({round(seconds * rate)} steps)")
         self.budget.train(seconds)
         with state.timed("mesh"):
-            self.update_mesh(state)
-            # and what the interaction view's capture shows: sharper than the field's mesh
-            # at edges, where marching cubes on a young field round a box's top by a cell
+            # what the interaction view's capture shows: sharper than the field's mesh at
+            # edges, where marching cubes on a young field round a box's top by a cell; and
+            # the capture the mesh leaves out what it sees through
             self.keep_clear_of(state, state.views[0].frame)
+            self.update_mesh(state)
         self.disturbance.calibrate(self.disagreement(state, state.views[0].frame))
 
     def new_query(self, state: RunState, view: ScanView) -> QueryMask:
@@ -102,7 +106,7 @@ class Survey:
         if mesh is None:  # nothing above the table: only the table box remains
             return
         state.mesh = mesh
-        self.world.add_mesh("scene", mesh)
+        self.world.add_mesh(SCENE, mesh)
         log.info("collision mesh: %d faces", len(mesh.faces))
 
     def keep_clear_of(self, state: RunState, frame: RGBDFrame) -> None:
@@ -116,16 +120,22 @@ class Survey:
         mesh = capture_obstacle(frame, low, high)
         if mesh is None:
             self.world.remove(CAPTURE)
-            return
-        self.world.add_mesh(CAPTURE, mesh)
-        log.info("capture obstacle: %d faces", len(mesh.faces))
+        else:
+            self.world.add_mesh(CAPTURE, mesh)
+            log.info("capture obstacle: %d faces", len(mesh.faces))
+        state.capture = frame
 
     def extract_mesh(self, state: RunState, above_table: bool) -> Any:
-        """The field's surface in the box `mesh_box` gives, or None (logged) if it is empty."""
+        """The field's surface in the box `mesh_box` gives, or None (logged) if it is empty.
+        The collision mesh (`above_table`) leaves out what the interaction view's latest
+        capture sees through (`seen_through`: a pushed object's old place, which the field
+        remembers for a while)."""
         low, high = mesh_box(self.scene, state.views, self.trainer.config.sampling.near,
                              above_table)
+        latest = state.capture if state.capture is not None else state.views[0].frame
         try:
-            return extract_mesh(self.trainer.field, low, high, self.config.scan.mesh_resolution)
+            return extract_mesh(self.trainer.field, low, high, self.config.scan.mesh_resolution,
+                                seen_free=seen_through(latest) if above_table else None)
         except ValueError as exc:
             log.warning("no %s mesh: %s", "collision" if above_table else "record", exc)
             return None

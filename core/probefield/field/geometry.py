@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -70,6 +71,7 @@ def extract_mesh(
     field: nn.Module, low: ArrayLike, high: ArrayLike, resolution: int = 128,
     level: float | None = None, chunk: int = 65536,
     min_component_fraction: float = MIN_COMPONENT_FRACTION,
+    seen_free: Callable[[NDArray], NDArray] | None = None,
 ) -> trimesh.Trimesh:
     """A closed, outward-wound surface of the field's occupied space inside [low, high].
 
@@ -77,6 +79,8 @@ def extract_mesh(
     and the volume padded with one empty layer, so objects cut by the box close along its
     faces instead of leaving holes that FCL would see through. Components with fewer than
     `min_component_fraction` of all faces are floaters of the field and are dropped.
+    `seen_free(centres) -> mask`: voxels known to be empty whatever the field says (what a
+    fresh capture sees through), left out.
     """
     low_np, high_np = _numpy(low).reshape(3), _numpy(high).reshape(3)
     extent = high_np - low_np
@@ -86,8 +90,10 @@ def extract_mesh(
     counts = np.maximum(1, np.round(extent / voxel).astype(int))
     axes = [low_np[i] + (np.arange(counts[i]) + 0.5) * voxel for i in range(3)]
     centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    density = torch.cat([o.density for o in _query(field, centres, chunk, False)])
-    volume = np.pad(density.cpu().numpy().reshape(*counts), 1, constant_values=0.0)
+    density = torch.cat([o.density for o in _query(field, centres, chunk, False)]).cpu().numpy()
+    if seen_free is not None:
+        density = np.where(seen_free(centres), 0.0, density)
+    volume = np.pad(density.reshape(*counts), 1, constant_values=0.0)
     if level is None:
         level = occupancy_level(voxel)
         if volume.max() <= level and volume.max() > 0:
