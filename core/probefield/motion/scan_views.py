@@ -22,7 +22,7 @@ from probefield_sdk import Pose
 log = logging.getLogger(__name__)
 
 CAMERA = "wrist_camera"
-#: Camera rolls tried per view (0: the `Pose.approaching` convention).
+#: Camera rolls tried per view, preferred first (0: the `Pose.approaching` convention).
 ROLLS_RAD = (0.0, np.pi / 2, -np.pi / 2, np.pi)
 
 
@@ -54,40 +54,24 @@ def scan_views(
 ) -> list[NDArray[np.float64]]:
     """Collision-free joint configurations (7,) of the reachable views of the ring.
 
-    The views are solved in the order the scan visits them, each seeded at the one before
-    (the first at the ready pose, so the scan stays in the elbow-up branch), and of a view's
-    rolls about the optical axis the one with the smallest joint change from the view before
-    is kept: every roll sees the same, and a roll chosen by a fixed preference cost the
-    scan a half turn of the wrist or the elbow between neighbours (9 s of a 28 s scan on
-    rigidity-mix). `seed` fixes the random restarts.
+    All views go to IK in one batch, seeded at the ready pose (so the solutions stay in the
+    elbow-up branch the scan moves between); `seed` fixes the random restarts.
     """
     poses = view_poses(table_center, n, radius, height, phase_rad)
     torch.manual_seed(seed)
+    # Rolls about the optical axis keep the view but change the wrist; the first that works wins.
     rolls = [_roll(angle) for angle in ROLLS_RAD]
-    views: list[NDArray[np.float64]] = []
-    previous = np.asarray(READY_Q, dtype=float)
-    for pose in [poses[k] for k in visiting_order(n)]:
-        targets = np.stack([pose.matrix @ r for r in rolls])
-        q, ok = kinematics.solve_ik(targets, seeds=torch.tensor(previous), tool=CAMERA)
-        q_np = q.double().cpu().numpy()
-        keep = ok.cpu().numpy() & ~world.in_collision_batch(q_np, margin=margin_m)
-        if not keep.any():
-            continue
-        good = q_np[keep]
-        previous = good[np.argmin(np.abs(good - previous).max(axis=1))]
-        views.append(previous)
+    targets = np.stack([p.matrix @ r for p in poses for r in rolls])
+    q, ok = kinematics.solve_ik(targets, seeds=torch.tensor(READY_Q), tool=CAMERA)
+    q_np = q.double().cpu().numpy()
+    keep = ok.cpu().numpy() & ~world.in_collision_batch(q_np, margin=margin_m)
+    views = []
+    for rows in np.arange(len(targets)).reshape(n, len(rolls)):
+        good = rows[keep[rows]]
+        if len(good):
+            views.append(q_np[good[0]])
     log.info("scan views: %d of %d reachable and collision-free", len(views), n)
     return views
-
-
-def visiting_order(n: int) -> list[int]:
-    """Ring indices in the order the scan visits them: the first view (the robot's side),
-    then out one way round the ring to its far side, then the other way from beside the
-    first. Straight round the ring, the step from the last view of one side to the first
-    of the other crossed the far side, where the views are hardest to reach: the base
-    turned most of a full turn in one move."""
-    half = n // 2
-    return [0, *range(1, half + 1), *range(n - 1, half, -1)]
 
 
 def _roll(angle: float) -> NDArray[np.float64]:
