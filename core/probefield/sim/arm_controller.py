@@ -12,17 +12,12 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-import ruckig
 from numpy.typing import NDArray
 
 JOINT_KP = np.array([400.0, 400.0, 400.0, 400.0, 250.0, 150.0, 100.0])
 JOINT_KD = 2.0 * np.sqrt(JOINT_KP)
 ROT_STIFFNESS = 60.0  # N m / rad
 NULL_STIFFNESS = 10.0  # N m / rad, pulls the redundant joint towards the posture
-#: Franka's published Panda joint acceleration [rad/s^2] and jerk [rad/s^3] limits, which a
-#: URDF does not carry; with the URDF's velocity limits they bound the transfers' profile.
-PANDA_ACCELERATION_LIMITS = (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0)
-PANDA_JERK_LIMITS = (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0)
 
 
 @dataclass
@@ -126,32 +121,12 @@ class ArmController:
 def joint_trajectory(
     start: NDArray, goal: NDArray, velocity_limits: NDArray, speed_scale: float, dt: float
 ) -> tuple[NDArray, NDArray, NDArray]:
-    """A straight joint-space line timed as the real arm's motion generator would time it;
-    (q, dq, ddq) per control step.
-
-    franky times a `JointMotion` with Ruckig under the joints' velocity, acceleration and
-    jerk limits, all scaled by the motion's relative dynamics factor (`speed_scale`).
-    Here Ruckig does the same with phase synchronisation, which keeps the motion on the
-    straight joint line the planner checked. A quintic whose peak is the scaled velocity
-    limit, as before, took 1.7x as long over a long move (3.75 s against 2.22 s for a
-    poke's 1.74 rad transfer at 0.4).
-    """
-    start, goal = np.asarray(start, float), np.asarray(goal, float)
-    dofs = len(start)
-    if np.max(np.abs(goal - start)) < 1e-9:
-        return start[None], np.zeros((1, dofs)), np.zeros((1, dofs))
-    inp = ruckig.InputParameter(dofs)
-    inp.current_position, inp.target_position = start.tolist(), goal.tolist()
-    inp.current_velocity = inp.current_acceleration = [0.0] * dofs
-    inp.target_velocity = inp.target_acceleration = [0.0] * dofs
-    inp.max_velocity = (np.asarray(velocity_limits, float) * speed_scale).tolist()
-    inp.max_acceleration = (np.array(PANDA_ACCELERATION_LIMITS[:dofs]) * speed_scale).tolist()
-    inp.max_jerk = (np.array(PANDA_JERK_LIMITS[:dofs]) * speed_scale).tolist()
-    inp.synchronization = ruckig.Synchronization.Phase
-    trajectory = ruckig.Trajectory(dofs)
-    result = ruckig.Ruckig(dofs).calculate(inp, trajectory)
-    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-        raise ValueError(f"no joint trajectory from {start.round(3)} to {goal.round(3)}: {result}")
-    times = np.append(np.arange(0.0, trajectory.duration, dt), trajectory.duration)
-    q, dq, ddq = zip(*(trajectory.at_time(float(t)) for t in times), strict=True)
-    return np.array(q), np.array(dq), np.array(ddq)
+    """Quintic time-scaled straight line in joint space; (q, dq, ddq) per control step."""
+    delta = goal - start
+    duration = max(float(np.max(np.abs(delta) / (velocity_limits * speed_scale))) * 1.875, 0.2)
+    t = np.arange(0.0, duration + dt, dt) / duration
+    t = np.clip(t, 0.0, 1.0)
+    s = 10 * t**3 - 15 * t**4 + 6 * t**5
+    ds = (30 * t**2 - 60 * t**3 + 30 * t**4) / duration
+    dds = (60 * t - 180 * t**2 + 120 * t**3) / duration**2
+    return start + s[:, None] * delta, ds[:, None] * delta, dds[:, None] * delta
