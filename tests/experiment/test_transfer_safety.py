@@ -79,6 +79,7 @@ def test_the_planner_keeps_clear_of_what_the_view_last_saw(tmp_path, monkeypatch
     metrics, _ = small_run(tmp_path / "run", **IDEAL, interactions=2)
     assert metrics["status"] == "finished"
     names = [name for name, _ in events]
-    assert names[:2] == ["scene", "capture"]  # the scan's mesh, then the view's capture
+    # the scan's: the view's capture, then the mesh that leaves out what it sees through
+    assert names[:2] == ["capture", "scene"]
     assert names.count("capture") >= 3  # and a fresh one after each interaction
     assert all(faces > 100 for name, faces in events if name == "capture")
