@@ -6,24 +6,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from probefield.motion.collision_world import CollisionWorld
-from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.planner import PlanningFailed
-from probefield.plugin_host import load_plugins, shared_registry
+from probefield.plugin_host import load_plugins
 from probefield.plugin_host.switches import PluginSwitches
-from probefield.sim.factory import make_sim_robot
 from probefield_sdk import InteractionTarget, Pose, RobotContext
 from probefield_sdk.mode_parts import build_mode
-
-
-@pytest.fixture(scope="module")
-def planned():
-    sim = make_sim_robot("tiny-test", registry=shared_registry())
-    kinematics = ArmKinematics()
-    robot = PlannedRobot(sim, kinematics, CollisionWorld(kinematics))
-    yield robot
-    sim.close()
 
 
 def top_of(robot: PlannedRobot, index: int) -> np.ndarray:

@@ -6,13 +6,8 @@ import numpy as np
 import pytest
 
 from probefield.feasibility import find_feasible
-from probefield.motion.collision_world import CollisionWorld
-from probefield.motion.kinematics import ArmKinematics
-from probefield.motion.planned_robot import PlannedRobot
 from probefield.motion.tool_roll import nearest_roll, roll_choices, same_but_roll, turned
-from probefield.plugin_host import shared_registry
 from probefield.robot_model.franka_parameters import READY_Q
-from probefield.sim.factory import make_sim_robot
 from probefield_sdk import Pose
 from probefield_sdk.testing import box_on_table_view
 
@@ -79,14 +74,6 @@ def test_of_a_targets_rolls_the_one_reached_soonest_wins_and_an_unreachable_one_
                           _yawed([-2.0, 1.2, 3.0]), q_now)
     assert found is not None and found[1][6] == pytest.approx(3.0)
 
-
-@pytest.fixture(scope="module")
-def planned():
-    sim = make_sim_robot("tiny-test", registry=shared_registry())
-    kinematics = ArmKinematics()
-    robot = PlannedRobot(sim, kinematics, CollisionWorld(kinematics))
-    yield robot
-    sim.close()
 
 
 def test_a_free_roll_poke_pose_is_reached_without_turning_the_wrist_round(planned):
