@@ -82,8 +82,8 @@ class Survey:
         self.budget.train(seconds)
         with state.timed("mesh"):
             # what the interaction view's capture shows: sharper than the field's mesh at
-            # edges, where marching cubes on a young field round a box's top by a cell; and
-            # the capture the mesh leaves out what it sees through
+            # edges, where marching cubes on a young field round a box's top by a cell; the
+            # mesh then leaves out what this capture sees through
             self.keep_clear_of(state, state.views[0].frame)
             self.update_mesh(state)
         self.disturbance.calibrate(self.disagreement(state, state.views[0].frame))

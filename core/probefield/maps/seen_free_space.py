@@ -26,8 +26,8 @@ from scipy.ndimage import minimum_filter
 from probefield.camera.rgbd import RGBDFrame
 
 #: How far in front of the measured depth (m) a point must lie to count as seen through:
-#: above the depth noise at half a metre and the hand-eye error, under the push tool's
-#: height over the table (a thicker margin left a stale slab the push's approach met).
+#: above the depth noise at half a metre and the hand-eye error; every stale voxel within
+#: it of the table stays, so it is kept under the height a push's tool passes at.
 MARGIN_M = 0.01
 #: Window (px at the capture's width of 640) over which the least depth is taken.
 WINDOW_PX_AT_640 = 5

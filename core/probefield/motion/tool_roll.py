@@ -1,9 +1,9 @@
 """The turn of a free-roll tool pose about its own axis: the one the wrist is already near.
 
 A pose a mode marks `free_roll` (a round tip, a round sensor spot) fixes where the tool is
-and which way it points, not how it is turned about that axis. The convention
-`Pose.approaching` turns it by asks the wrist, coming from a camera view, for up to half a
-turn of joint 7 each way; the roll nearest the tool's current one needs almost none. The
+and which way it points, not how it is turned about that axis. The roll `Pose.approaching`
+gives it by convention asks the wrist, coming from a camera view, for up to half a turn of
+joint 7 each way; the roll nearest the tool's current one needs almost none. The
 nearest roll can lie past joint 7's limit, so a few others a quarter turn apart come after
 it as alternatives, and the caller keeps whichever the arm reaches soonest.
 """
