@@ -14,7 +14,8 @@ def test_in_the_simulator_robot_time_is_motion_by_its_clock_plus_the_computing_w
                      motion_clock=lambda: sim["t"])
     state.start_clocks()
     sim["t"] += 12.5  # the arm moved 12.5 simulated seconds
-    state.phase_s.update({"train": 3.0, "select": 0.5, "mesh": 0.25,
+    state.waited_s.update({"train": 3.0, "select": 0.5, "mesh": 0.25})
+    state.phase_s.update({"train": 7.0, "select": 0.5, "mesh": 0.25,
                           "act": 40.0, "record": 9.0, "scan": 30.0})  # wall, while moving
     assert state.motion_s() == pytest.approx(12.5)
     assert state.robot_s() == pytest.approx(12.5 + 3.0 + 0.5 + 0.25)
@@ -66,9 +67,63 @@ def test_motion_training_the_simulator_ran_behind_on_is_not_waited_on():
     state.start_clocks()
     trainer = _SlowThread(done=40)
     config = TrainingSchedule(steps_per_second=30.0, motion_steps_per_second=30.0)
-    budget = TrainingBudget(trainer, config, lambda: sim["t"], state.phase_s)
+    budget = TrainingBudget(trainer, config, lambda: sim["t"], state.phase_s, state.waited_s)
     with budget.while_moving():
         sim["t"] += 20.0  # 20 simulated seconds of motion: 600 steps owed, 40 done
     assert trainer.after == [560]
     assert MOVING_TRAIN in state.phase_s and state.phase_s["train"] == 0.0
     assert state.robot_s() == pytest.approx(20.0)
+
+
+class _LoadedMachine:
+    """A trainer whose steps take `step_s` wall seconds each: a machine busy with more."""
+
+    def __init__(self, step_s: float) -> None:
+        self.step_s, self.steps = step_s, 0
+
+    def train(self, iterations: int | None = None, seconds: float | None = None) -> None:
+        import time
+        assert iterations is not None  # a step-count budget, never a time-bound one
+        time.sleep(iterations * self.step_s)
+        self.steps += iterations
+
+
+def test_training_at_a_configured_rate_costs_the_arm_its_budget_however_slow_the_machine():
+    """The bench trains at `steps_per_second`, so a loaded machine trains the same steps,
+    only slower; its robot time must not grow with the load either, or the same run's
+    time to 0.9 would depend on what ran beside it."""
+    from probefield.experiment.run_config import TrainingSchedule
+    from probefield.experiment.training_budget import TrainingBudget
+
+    config = TrainingSchedule(steps_per_second=20.0)
+    times = []
+    for step_s in (0.0, 0.02):  # idle, then a step every 20 ms: 2.5x slower than 20 steps/s
+        sim = {"t": 0.0}
+        state = RunState(table=TableModel(0.0), first_view_only=True,
+                         motion_clock=lambda sim=sim: sim["t"])
+        state.start_clocks()
+        trainer = _LoadedMachine(step_s)
+        budget = TrainingBudget(trainer, config, lambda sim=sim: sim["t"], state.phase_s,
+                                state.waited_s)
+        sim["t"] += 5.0
+        wall = budget.train(0.5)
+        assert trainer.steps == 10
+        times.append((state.robot_s(), wall))
+    (idle, _), (loaded, loaded_wall) = times
+    assert loaded_wall >= 0.2  # the loaded machine did take longer
+    assert idle == pytest.approx(5.5) and loaded == pytest.approx(5.5)
+
+
+def test_a_resumed_run_counts_the_earlier_sessions_waiting_from_the_record():
+    """Robot time sums over sessions; a record written before `waited_s` was kept counts
+    its phases' wall seconds, as it did then."""
+    for previous, waited in (
+            ({"phase_s": {"train": 9.0, "select": 1.0, "act": 50.0},
+              "waited_s": {"train": 4.0, "select": 1.0}}, 5.0),
+            ({"phase_s": {"train": 9.0, "select": 1.0, "act": 50.0}}, 10.0)):
+        state = RunState(table=TableModel(0.0), first_view_only=True,
+                         motion_clock=lambda: 0.0)
+        state.continue_clocks({"wall_s": 100.0, "motion_s": 20.0, **previous})
+        state.start_clocks()
+        assert state.robot_s() == pytest.approx(20.0 + waited)
+        assert state.wall_s() == pytest.approx(100.0, abs=0.05)

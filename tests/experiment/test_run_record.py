@@ -68,11 +68,17 @@ def test_measured_labels_match_what_the_robot_touched(small_record):
 
 def test_the_record_keeps_the_robots_time_beside_the_wall_time(small_record):
     """Robot time: the arm's motion by the simulator's clock plus the computing it waits on,
-    so a run's cost on the arm does not depend on how fast this machine simulates."""
+    so a run's cost on the arm does not depend on how fast this machine simulates; the
+    training, counted in steps here, by its budget, so not on how loaded the machine is."""
     metrics, _ = small_record
     robot = [p["robot_s"] for p in metrics["curve"]]
     assert robot == sorted(robot) and robot[0] > 0  # the scan moved the arm and fitted
-    waited = sum(metrics["phase_s"][p] for p in ("train", "select", "mesh"))
+    waited = metrics["waited_s"]
+    assert metrics["rescans"] == 0
+    # 8 s of fitting after the scan and 2 s after each of the 4 pokes, at 30 steps a second
+    assert waited["train"] == pytest.approx(8.0 + 4 * 2.0)
+    assert waited["select"] == pytest.approx(metrics["phase_s"]["select"])
+    waited = sum(waited[p] for p in ("train", "select", "mesh"))
     assert metrics["motion_s"] > 5.0  # a scan ring and four pokes, each many seconds
     assert metrics["robot_s"] == pytest.approx(metrics["motion_s"] + waited, rel=1e-3)
     assert robot[-1] <= metrics["robot_s"]

@@ -131,7 +131,7 @@ class Experimenter:
         disturbance = DisturbanceDetector(config.disturbance.surge)
         self.budget = TrainingBudget(self.trainer, config.training,
                                      simulator.sim_time if simulator is not None else None,
-                                     self.state.phase_s)
+                                     self.state.phase_s, self.state.waited_s)
         renderer = MapRenderer(config, scene, self.trainer, table_classes)
         self.survey = Survey(config, scene, self.robot, self.trainer, self.budget, world,
                              self.modes, disturbance, phase, simulator)

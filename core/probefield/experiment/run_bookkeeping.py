@@ -76,10 +76,7 @@ class RunBook:
             self.trainer.field.load_state_dict(checkpoint["field"])
             self.trainer.optimiser.load_state_dict(checkpoint["optimiser"])
         previous = self.record.metrics() or {}
-        state.previous_wall_s = float(previous.get("wall_s") or 0.0)
-        state.previous_motion_s = float(previous.get("motion_s") or 0.0)
-        # phase times add up over the sessions of a run, like wall_s
-        state.phase_s.update({k: float(v) for k, v in previous.get("phase_s", {}).items()})
+        state.continue_clocks(previous)
         # the JSONL is the truth: each line carries the metrics after its interaction
         state.curve = [p for p in previous.get("curve", []) if p["interactions"] == 0]
         state.curve += [{"interactions": e.index, **e.metrics} for e in entries]
@@ -138,6 +135,7 @@ class RunBook:
             "successes": sum(1 for e in state.entries if e.success),
             "failures": dict(state.failures), "rescans": state.rescans,
             "wall_s": state.wall_s(), "phase_s": dict(state.phase_s),
+            "waited_s": dict(state.waited_s),
             "robot_s": state.robot_s(),
         }
         if state.motion_s() is not None:

@@ -48,6 +48,10 @@ class RunState:
     curve: list[dict[str, Any]] = field(default_factory=list)
     failures: Counter[str] = field(default_factory=Counter)
     phase_s: Counter[str] = field(default_factory=Counter)
+    #: The computing the arm waits on, by phase (`WAITED_ON`): training by its budget when
+    #: that is a step count (`TrainingBudget`: the load beside the run does not inflate
+    #: it), selecting and meshing by the wall clock. Robot time in the simulator adds these.
+    waited_s: Counter[str] = field(default_factory=Counter)
     rescans: int = 0
     #: The collision mesh the planner has now (None: the table box only).
     mesh: Any = None
@@ -82,6 +86,17 @@ class RunState:
         if self.motion_clock is not None:
             self.motion_started = self.motion_clock()
 
+    def continue_clocks(self, previous: dict[str, Any]) -> None:
+        """Go on from the clocks of a record's `metrics.json`: a run's times add up over its
+        sessions."""
+        self.previous_wall_s = float(previous.get("wall_s") or 0.0)
+        self.previous_motion_s = float(previous.get("motion_s") or 0.0)
+        self.phase_s.update({k: float(v) for k, v in previous.get("phase_s", {}).items()})
+        # a record from before `waited_s` was kept counted the wall seconds of those phases
+        waited = previous.get("waited_s") or {p: self.phase_s[p] for p in WAITED_ON
+                                              if p in self.phase_s}
+        self.waited_s.update({k: float(v) for k, v in waited.items()})
+
     def motion_s(self) -> float | None:
         """Simulated seconds the arm has spent moving (None on a real arm)."""
         if self.motion_clock is None:
@@ -91,12 +106,12 @@ class RunState:
     def robot_s(self) -> float:
         """What the run has cost a real arm so far. On one, its wall time. In the simulator,
         which steps faster or slower than real time, the motion by the simulator's clock
-        plus the computing the arm waits on (fitting, selecting, training, meshing) by the
-        wall clock; the training that runs while the arm moves is free, as on the arm."""
+        plus the computing the arm waits on (`waited_s`: fitting and training, selecting,
+        meshing); the training that runs while the arm moves is free, as on the arm."""
         motion = self.motion_s()
         if motion is None:
             return self.wall_s()
-        return motion + sum(self.phase_s[p] for p in WAITED_ON)
+        return motion + sum(self.waited_s[p] for p in WAITED_ON)
 
     def done(self, count_failed: bool) -> int:
         """Interactions that count towards the run's budget."""
@@ -105,9 +120,13 @@ class RunState:
 
     @contextmanager
     def timed(self, phase: str) -> Iterator[None]:
-        """Add the block's wall time to `phase_s[phase]`."""
+        """Add the block's wall time to `phase_s[phase]`, and to `waited_s[phase]` for a
+        phase the arm waits on."""
         start = time.perf_counter()
         try:
             yield
         finally:
-            self.phase_s[phase] += time.perf_counter() - start
+            wall = time.perf_counter() - start
+            self.phase_s[phase] += wall
+            if phase in WAITED_ON:
+                self.waited_s[phase] += wall

@@ -1,7 +1,8 @@
 """How much the field trains: budgets given in seconds, as wall time or as a step count.
 
 With `training.steps_per_second` a budget of S seconds is S x rate optimiser steps, so a
-run trains the same whatever else loads the machine (the bench relies on it). While the
+run trains the same whatever else loads the machine (the bench relies on it), and the arm
+is counted as waiting S seconds for it (robot time), however long the steps took here. While the
 arm moves, training runs in a thread; on a simulator its budget is counted by the
 simulator's clock, so that too comes out the same on a loaded machine.
 """
@@ -37,19 +38,25 @@ class TrainingBudget:
     """Trains `trainer` for budgets in seconds; `clock`: the simulator's, None on a real arm."""
 
     def __init__(self, trainer: FieldTrainer, config: TrainingSchedule,
-                 clock: Callable[[], float] | None, phase_s: Counter[str]) -> None:
-        self.trainer, self.config, self.clock, self.phase_s = trainer, config, clock, phase_s
+                 clock: Callable[[], float] | None, phase_s: Counter[str],
+                 waited_s: Counter[str]) -> None:
+        self.trainer, self.config, self.clock = trainer, config, clock
+        self.phase_s, self.waited_s = phase_s, waited_s
 
     def train(self, seconds: float) -> float:
         """Train for `seconds` of budget; the wall seconds it took."""
         start = time.perf_counter()
         rate = self.config.steps_per_second
+        steps = round(seconds * rate) if seconds > 0 and rate is not None else 0
         if seconds > 0 and rate is None:
             self.trainer.train(seconds=seconds)
-        elif seconds > 0 and round(seconds * rate) > 0:
-            self.trainer.train(iterations=round(seconds * rate))
+        elif steps > 0:
+            self.trainer.train(iterations=steps)
         elapsed = time.perf_counter() - start
         self.phase_s["train"] += elapsed
+        # at the configured rate the steps take steps / rate on the machine the rate was
+        # measured on, whatever else loads this one; time-bound, the wall time is the budget
+        self.waited_s["train"] += elapsed if rate is None else steps / rate
         return elapsed
 
     def motion_budget(self) -> Callable[[], int] | None:
