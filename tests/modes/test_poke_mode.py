@@ -19,6 +19,7 @@ from probefield_poke.settings import GradedPokeSettings, PokeSettings
 from probefield_poke.stiffness_fit import stiffness_from_trace
 from probefield_sdk import (
     API_VERSION,
+    GuardedMove,
     InteractionTarget,
     InvalidReading,
     NoContact,
@@ -344,6 +345,68 @@ def test_poke_on_fake_robot_labels_the_surface(stiffness: float, expected: str) 
     assert trace.meta["stop_reason"] == ("travel_limit" if expected == "soft" else "force_limit")
     assert {"displacement", "force", "time", "wrench"} <= set(trace.channels)
     assert trace.channels["wrench"].shape == (trace.channels["force"].size, 6)
+
+
+class _CountingRobot(FakeRobot):
+    """A fake robot that keeps every guarded move it was asked for."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.guarded: list[tuple[GuardedMove, str]] = []
+
+    def guarded_move(self, move: GuardedMove):
+        motion = super().guarded_move(move)
+        self.guarded.append((move, motion.stop_reason))
+        return motion
+
+
+def test_poke_descends_faster_to_where_the_slow_press_starts() -> None:
+    """The standoff keeps the transfer clear of a misplaced surface; travelling all of it
+    at press speed cost seconds of every poke, so the tool descends to `press_from` first."""
+    settings = PokeSettings()  # standoff 5 cm, press from 3 cm
+    robot = _CountingRobot(surface_point=TOP.point, surface_normal=TOP.normal,
+                           stiffness=300.0, force_noise=0.03)
+    trace = poke(robot, settings)
+    (descent, stopped), (press, _) = robot.guarded
+    assert stopped == "travel_limit"
+    assert descent.speed == settings.descent_speed > settings.press_speed == press.speed
+    assert descent.distance == pytest.approx(0.02)
+    assert press.distance == pytest.approx(0.03 + settings.max_depth)
+    assert trace.meta["standoff"] == pytest.approx(0.03)  # the converter's free travel
+    label = RigidityConverter(settings).convert(trace)
+    assert label_name(int(label.value)) == "soft"
+    assert label.detail["slope_n_per_m"] == pytest.approx(300.0, rel=0.05)
+
+
+def test_a_descent_that_meets_the_surface_early_presses_from_the_standoff() -> None:
+    """A surface 3.5 cm above where the map has it is met on the way down: the tool goes
+    back up and presses the whole standoff slowly, so the reading is still a clean press."""
+    settings = PokeSettings()
+    higher = InteractionTarget(point=(0.0, 0.0, 0.135), normal=(0.0, 0.0, 1.0))
+    robot = _CountingRobot(surface_point=higher.point, surface_normal=higher.normal,
+                           stiffness=20000.0, force_noise=0.03)
+    trace = poke(robot, settings)
+    (descent, stopped), (press, _) = robot.guarded
+    assert stopped == "force_limit" and descent.max_force == settings.descent_force
+    assert press.distance == pytest.approx(settings.standoff + settings.max_depth)
+    assert len(robot.moves) == 3  # approach, back up after the descent, retreat
+    assert trace.meta["standoff"] == settings.standoff
+    label = RigidityConverter(settings).convert(trace)
+    assert label_name(int(label.value)) == "rigid"
+
+
+@pytest.mark.parametrize(("stiffness", "expected"), [(600.0, "soft"), (2500.0, "rigid")])
+def test_a_press_that_meets_the_surface_in_its_first_half_still_reads(
+        stiffness: float, expected: str) -> None:
+    """The free first half of a press gives the force's baseline and noise; a top the map
+    had 2.5 cm low is met 5 mm into it, and the contact must not be taken for the baseline."""
+    settings = PokeSettings(standoff=0.03, press_from=0.03)
+    robot = FakeRobot(surface_point=(0.0, 0.0, 0.125), surface_normal=TOP.normal,
+                      stiffness=stiffness, force_noise=0.03, compliant_arm=True)
+    label = RigidityConverter(settings).convert(poke(robot, settings))
+    assert label_name(int(label.value)) == expected
+    assert label.detail["onset_displacement_m"] == pytest.approx(0.005, abs=0.001)
+    assert label.detail["baseline_n"] == pytest.approx(0.0, abs=0.05)
 
 
 def test_poke_approaches_along_the_normal_and_retreats() -> None:

@@ -68,6 +68,23 @@ def press_channels(trace: Trace) -> tuple[NDArray[np.float64], NDArray[np.float6
     )
 
 
+#: Leading samples whose median is the force before anything is touched.
+START_SAMPLES = 10
+
+
+def free_travel_before_contact(displacement: NDArray[np.float64], force: NDArray[np.float64],
+                               free_travel: float, rise: float) -> float:
+    """`free_travel`, or less where the force already rose by `rise` over its start within
+    it: the noise and baseline must come from free motion only. A press that meets the
+    surface in the first half of its travel (the map had the top a centimetre low) would
+    otherwise take its contact for the baseline, and its contact for noise."""
+    if len(force) <= START_SAMPLES:
+        return free_travel
+    start = float(np.median(force[:START_SAMPLES]))
+    risen = np.nonzero((np.abs(force - start) > rise) & (displacement <= free_travel))[0]
+    return free_travel if not len(risen) else float(displacement[max(risen[0] - 1, 0)])
+
+
 class RigidityConverter:
     """Classifies a press by the stiffness fitted to its contact phase."""
 
@@ -83,7 +100,8 @@ class RigidityConverter:
         fit = stiffness_from_trace(
             displacement,
             force,
-            free_travel=0.5 * standoff,
+            free_travel=free_travel_before_contact(displacement, force, 0.5 * standoff,
+                                                   s.contact_force),
             contact_force=s.contact_force,
             noise_sigmas=s.noise_sigmas,
             contact_samples=s.contact_samples,

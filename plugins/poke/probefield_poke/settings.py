@@ -35,6 +35,26 @@ class PokeSettings(BaseModel):
         description="Tool speed (m/s) of the press; slow, so contact is sampled densely and "
         "the controller does not overshoot the force limit.",
     )
+    press_from: float = Field(
+        0.03, gt=0.0, le=0.3,
+        description="Height (m) above the target where the slow press starts; from the "
+        "pre-contact pose down to it the tool descends at `descent_speed`. The tip (8 mm "
+        "round) meets a surface 8 mm above the target where the map has it right; on the "
+        "generated rigidity scenes 99 % of 300 presses met it within 2.7 cm of the target. "
+        "A descent that meets something sooner stops and the press starts over from the "
+        "full standoff. At or above `standoff`: no descent, the press starts there.",
+    )
+    descent_speed: float = Field(
+        0.03, gt=0.0, le=0.1,
+        description="Tool speed (m/s) of the descent to `press_from`: what it saves over "
+        "the press speed is seconds of every poke; a stiff surface met at it gives an "
+        "impact of about 450 N s/m x speed (13.5 N at 3 cm/s).",
+    )
+    descent_force: float = Field(
+        2.0, gt=0.0,
+        description="Contact force (N) that ends the descent early (something is higher "
+        "than the map has it).",
+    )
     max_depth: float = Field(
         0.02, gt=0.0, le=0.1, description="Furthest travel (m) past the expected surface."
     )
