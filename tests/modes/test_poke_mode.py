@@ -409,6 +409,18 @@ def test_a_press_that_meets_the_surface_in_its_first_half_still_reads(
     assert label.detail["baseline_n"] == pytest.approx(0.0, abs=0.05)
 
 
+def test_a_noisy_sensor_keeps_the_whole_free_window() -> None:
+    """A real arm's force estimate is noisier than the simulator's: its free motion must
+    still count as free, so the noise is measured and not mistaken for contact."""
+    settings = PokeSettings()
+    robot = FakeRobot(surface_point=TOP.point, surface_normal=TOP.normal, stiffness=600.0,
+                      force_noise=0.15, compliant_arm=True)
+    label = RigidityConverter(settings).convert(poke(robot, settings))
+    assert label_name(int(label.value)) == "soft"
+    assert label.detail["noise_n"] == pytest.approx(0.15, rel=0.25)
+    assert label.detail["onset_displacement_m"] == pytest.approx(0.03, abs=0.003)
+
+
 def test_poke_approaches_along_the_normal_and_retreats() -> None:
     settings = PokeSettings(standoff=0.02)
     robot = FakeRobot(surface_point=TOP.point, surface_normal=TOP.normal)

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from probefield_poke.settings import GradedPokeSettings, PokeSettings
 from probefield_poke.stiffness_fit import StiffnessFit, stiffness_from_trace
 from probefield_sdk import InvalidReading, Label, Trace
+from probefield_sdk.signals import MAD_TO_SIGMA, first_sustained
 
 log = logging.getLogger(__name__)
 
@@ -68,21 +69,27 @@ def press_channels(trace: Trace) -> tuple[NDArray[np.float64], NDArray[np.float6
     )
 
 
-#: Leading samples whose median is the force before anything is touched.
-START_SAMPLES = 10
+#: Leading samples (50 ms in the simulator, at 2 ms) whose median and spread are the force
+#: before anything is touched.
+START_SAMPLES = 25
 
 
 def free_travel_before_contact(displacement: NDArray[np.float64], force: NDArray[np.float64],
-                               free_travel: float, rise: float) -> float:
-    """`free_travel`, or less where the force already rose by `rise` over its start within
-    it: the noise and baseline must come from free motion only. A press that meets the
-    surface in the first half of its travel (the map had the top a centimetre low) would
-    otherwise take its contact for the baseline, and its contact for noise."""
+                               free_travel: float, s: PokeSettings) -> float:
+    """`free_travel`, or less where the force already rose within it, the way contact is
+    detected (`contact_force` or `noise_sigmas` deviations over the start, for
+    `contact_samples` in a row): the baseline and noise must come from free motion only. A
+    press that meets the top in the first half of its travel (the map had it a centimetre
+    low) would otherwise take its contact for the baseline, and read no contact."""
     if len(force) <= START_SAMPLES:
         return free_travel
-    start = float(np.median(force[:START_SAMPLES]))
-    risen = np.nonzero((np.abs(force - start) > rise) & (displacement <= free_travel))[0]
-    return free_travel if not len(risen) else float(displacement[max(risen[0] - 1, 0)])
+    start = force[:START_SAMPLES]
+    level = float(np.median(start))
+    spread = float(MAD_TO_SIGMA * np.median(np.abs(start - level)))
+    rise = max(s.contact_force, s.noise_sigmas * spread)
+    within = displacement <= free_travel
+    onset = first_sustained((np.abs(force - level) > rise) & within, s.contact_samples)
+    return free_travel if onset is None else float(displacement[max(onset - 1, 0)])
 
 
 class RigidityConverter:
@@ -100,8 +107,7 @@ class RigidityConverter:
         fit = stiffness_from_trace(
             displacement,
             force,
-            free_travel=free_travel_before_contact(displacement, force, 0.5 * standoff,
-                                                   s.contact_force),
+            free_travel=free_travel_before_contact(displacement, force, 0.5 * standoff, s),
             contact_force=s.contact_force,
             noise_sigmas=s.noise_sigmas,
             contact_samples=s.contact_samples,
