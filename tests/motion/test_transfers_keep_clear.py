@@ -89,7 +89,7 @@ def test_a_tool_that_slid_down_beside_a_box_backs_off_the_whole_way(kinematics) 
     box.apply_translation((0.42, -0.18, 0.025))
     world.add_mesh("box", box)
     beside = solve(kinematics, [0.3625, -0.18, 0.008])  # tip sphere against table and face
-    pre = Pose.approaching([0.36, -0.18, 0.06], DOWN)
+    pre = Pose.approaching([0.35, -0.18, 0.06], DOWN)  # 1.25 cm off the way straight up
     path = plan_transfer(kinematics, world, beside, pre, "poke_tip")
     heights = [tip(kinematics, q)[2, 3] for q in path]
     start = tip(kinematics, beside)[:3, 3]
@@ -97,6 +97,27 @@ def test_a_tool_that_slid_down_beside_a_box_backs_off_the_whole_way(kinematics) 
     up = next(k for k, z in enumerate(heights) if z - start[2] >= RETRACT_M - 2e-3)
     drift = [np.linalg.norm(tip(kinematics, q)[:2, 3] - start[:2]) for q in path[: up + 1]]
     assert max(drift) < 0.004, "straight up the axis, not sideways towards the corner"
+
+
+def test_a_press_returns_to_its_pre_contact_pose_in_a_straight_line(kinematics) -> None:
+    """The pose a press came down from lies on the way back up its axis: the tool goes
+    there in a straight line and stops, instead of retracting `RETRACT_M` past it and
+    coming back down (two more stops and half a second of every poke)."""
+    world = CollisionWorld(kinematics)
+    box = trimesh.creation.box((0.1, 0.08, 0.05))
+    box.apply_translation((0.45, -0.18, 0.025))
+    world.add_mesh("box", box)
+    pressed = solve(kinematics, [0.45, -0.18, 0.056])  # the tip sphere pressed on the top
+    assert world.in_collision(pressed, margin=0.01)
+    pre = Pose.approaching([0.452, -0.18, 0.106], DOWN)  # 5 cm up, 2 mm the press slid
+    path = plan_transfer(kinematics, world, pressed, pre, "poke_tip")
+    positions = np.array([tip(kinematics, q)[:3, 3] for q in path])
+    np.testing.assert_allclose(positions[-1], pre.position, atol=2e-3)
+    assert positions[:, 2].max() <= pre.position[2] + 1e-3, "no overshoot past the goal"
+    line = pre.position - tip(kinematics, pressed)[:3, 3]
+    for p in positions:  # on the line from the press to the goal
+        d = p - tip(kinematics, pressed)[:3, 3]
+        assert np.linalg.norm(d - (d @ line) / (line @ line) * line) < 1e-3
 
 
 def test_a_goal_close_to_a_surface_is_approached_along_the_tool_axis(kinematics) -> None:

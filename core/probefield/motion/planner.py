@@ -52,6 +52,11 @@ ESCAPE_LIFT_M = 0.08
 APPROACH_M = 0.06
 #: Straight joint segments a Cartesian stretch along the tool axis is executed in.
 AXIS_SEGMENTS = 4
+#: How near the way back along the tool axis a goal must lie to be retracted to in a
+#: straight line (`_straight_back_to`): a pre-contact pose the tool came down from is on
+#: it to within the press's sideways give (a tip that slid off an edge, a few mm).
+BACK_SIDEWAYS_M = 0.005
+BACK_TILT_DEG = 2.0
 #: The reason of a transfer that found no checked way: the arm stays where it is.
 NO_CLEAR_PATH = "no_clear_path"
 
@@ -152,10 +157,58 @@ def plan_transfer(
             else _solve(kinematics, pose.matrix, q0, tool))
     if goal is None:
         raise PlanningFailed("no_ik", f"{tool} pose at {np.round(pose.position, 3)} unreachable")
-    departed = _depart(world, q0, s, kinematics)
     if world.in_collision(goal, margin=s.margin_m, measuring=tool):
         raise PlanningFailed("collision", f"{tool} at {np.round(pose.position, 3)} collides")
+    back = _straight_back_to(kinematics, world, q0, pose, tool, s)
+    if back is not None:
+        return back
+    departed = _depart(world, q0, s, kinematics)
     return _from_start(kinematics, world, q0, departed, goal, tool, s, measuring=tool)
+
+
+def _straight_back_to(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
+                      pose: Pose, tool: str, s: PlannerSettings) -> list[NDArray] | None:
+    """A straight line to `pose` where it lies back along the tool's own axis from a tool
+    near or in contact (a press or a reading returning to its pre-contact pose): the
+    retract stops there, instead of going `RETRACT_M` and coming back down to it. None:
+    the goal is elsewhere, or that line is not clear (then `_depart` and a transfer)."""
+    if _travel_clear(world, q0, s)[0]:
+        return None
+    frames = kinematics.link_transforms_numpy(q0)
+    now = frames[kinematics.frame_index[tool], 0]
+    lift = frames[kinematics.frame_index[LIFT_FRAME], 0]
+    axis = now[:3, 2]
+    offset = now[:3, 3] - pose.position  # straight back: a positive multiple of the axis
+    distance = float(offset @ axis)
+    sideways = float(np.linalg.norm(offset - distance * axis))
+    if not (0.0 < distance <= RETRACT_M and sideways <= BACK_SIDEWAYS_M
+            and angle_deg(axis, pose.rotation[:, 2]) <= BACK_TILT_DEG
+            and angle_deg(axis, lift[:3, 2]) <= BACK_TILT_DEG):
+        return None
+    if not pose.free_roll and angle_deg(now[:3, 0], pose.rotation[:, 0]) > BACK_TILT_DEG:
+        return None
+    goal = now.copy()  # the tool's rotation now: the goal's, or a free roll kept
+    goal[:3, 3] = pose.position
+    path = np.concatenate([q0[None], DifferentialIK(kinematics, LIFT_FRAME).cartesian_path(
+        q0, goal @ np.linalg.inv(now) @ lift, s.act_steps)])
+    reached = kinematics.link_transforms_numpy(path[-1])[kinematics.frame_index[tool], 0]
+    if np.linalg.norm(reached[:3, 3] - pose.position) > BACK_SIDEWAYS_M:
+        return None
+    # as `_depart`: only the tool may touch, only until the last configuration that does;
+    # the end passes the goal's own check
+    hits = np.flatnonzero(world.in_collision_batch(path, margin=s.margin_m))
+    first = int(hits[-1]) + 1 if len(hits) else 0
+    if (first >= len(path) or world.in_collision_batch(path[:first], allowed=TOOL_LINKS).any()
+            or world.in_collision(path[-1], margin=s.margin_m, measuring=tool)):
+        return None
+    chain = _few(path)
+    if first == 0 and not _free(world, chain, s):
+        return None
+    return chain[1:]
+
+
+def angle_deg(a: NDArray, b: NDArray) -> float:
+    return float(np.degrees(np.arccos(np.clip(np.dot(unit(a), unit(b)), -1.0, 1.0))))
 
 
 def plan_joint_path(
