@@ -127,3 +127,51 @@ def test_a_resumed_run_counts_the_earlier_sessions_waiting_from_the_record():
         state.start_clocks()
         assert state.robot_s() == pytest.approx(20.0 + waited)
         assert state.wall_s() == pytest.approx(100.0, abs=0.05)
+
+
+class _ThreadAtRate:
+    """A trainer whose background thread gets `done` steps through each motion."""
+
+    def __init__(self, done: int) -> None:
+        self.done, self.after, self.limits = done, [], []
+
+    def start_background(self, limit) -> None:
+        self.limits.append(limit)
+
+    def stop_background(self) -> int:
+        return min(self.done, self.limits[-1]())
+
+    def train(self, iterations: int | None = None, seconds: float | None = None) -> None:
+        self.after.append(iterations)
+
+
+def test_the_scan_fits_while_the_arm_moves_between_views_and_the_rest_after():
+    """The scan's fitting budget trains in the moves between views, at the standing rate
+    (a real arm's thread trains through them); only what is left waits after the last."""
+    from probefield.experiment.run_config import TrainingSchedule
+    from probefield.experiment.training_budget import FitWhileMoving, TrainingBudget
+
+    sim = {"t": 0.0}
+    state = RunState(table=TableModel(0.0), first_view_only=True,
+                     motion_clock=lambda: sim["t"])
+    state.start_clocks()
+    trainer = _ThreadAtRate(done=10)
+    config = TrainingSchedule(steps_per_second=30.0, motion_steps_per_second=1.0)
+    budget = TrainingBudget(trainer, config, lambda: sim["t"], state.phase_s, state.waited_s)
+    fit = FitWhileMoving(budget, 30.0)  # 900 steps
+    for _ in range(3):  # three 5 s moves: 150 steps each, 10 by the thread, 140 owed
+        with fit.moving():
+            sim["t"] += 5.0
+    assert trainer.after == [140, 140, 140] and fit.steps == 450
+    assert fit.remaining_s() == pytest.approx(15.0)
+    budget.train(fit.remaining_s())
+    assert trainer.after[-1] == 450
+    assert state.robot_s() == pytest.approx(15.0 + 15.0)  # motion + the rest of the fit
+
+    long_moves = FitWhileMoving(budget, 2.0)  # 60 steps, less than one move is worth
+    with long_moves.moving():
+        sim["t"] += 5.0
+    with long_moves.moving():
+        sim["t"] += 5.0
+    assert long_moves.steps == 60 and long_moves.remaining_s() == 0.0
+    assert trainer.after[-1] == 50  # the cap: 60 of the move's 150, 10 by the thread

@@ -75,8 +75,10 @@ def test_the_record_keeps_the_robots_time_beside_the_wall_time(small_record):
     assert robot == sorted(robot) and robot[0] > 0  # the scan moved the arm and fitted
     waited = metrics["waited_s"]
     assert metrics["rescans"] == 0
-    # 8 s of fitting after the scan and 2 s after each of the 4 pokes, at 30 steps a second
-    assert waited["train"] == pytest.approx(8.0 + 4 * 2.0)
+    # 2 s after each of the 4 pokes at 30 steps a second; the scan's 8 s of fitting went
+    # into the moves between its views (about 20 s of them), which the arm does not wait on
+    assert waited["train"] == pytest.approx(4 * 2.0)
+    assert metrics["phase_s"]["train_moving"] > 0
     assert waited["select"] == pytest.approx(metrics["phase_s"]["select"])
     waited = sum(waited[p] for p in ("train", "select", "mesh"))
     assert metrics["motion_s"] > 5.0  # a scan ring and four pokes, each many seconds
@@ -95,8 +97,9 @@ def test_on_tiny_test_a_first_label_shows_on_its_object_one_interaction_later(
     interaction covers its object, IoU >= 0.5, on the map one interaction later, and each
     first label is scored. Not every one yet (issue 21's bar is 90 %): over seeds 0-3 of
     this run with the entropy rule 5 of 7 showed; with `reach`, the default since 48bf545,
-    seed 0 shows both (IoU 0.90 and 0.92 since the scan's views are solved each from the
-    one before and the poke descends to its press and back; 0.66 and 0.89 before)."""
+    seed 0 shows both (IoU 0.90 and 0.89 since the scan's views are solved each from the
+    one before, the scan fits while it moves and the poke descends to its press; 0.66
+    and 0.89 before)."""
     metrics, _ = small_record
     first = metrics["first_label"]["rigidity"]
     assert first["n"] >= 1, first

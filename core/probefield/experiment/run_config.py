@@ -47,7 +47,9 @@ class ScanConfig(_Model):
                                     "the first view is, from the robot's side; None: the "
                                     "scene's `scan.phase_deg` (0 unless the scene says).")
     geometry_s: float = Field(30.0, ge=0.0, description="Training (s) on the scan before the "
-                              "first interaction: geometry and colour only.")
+                              "first interaction: geometry and colour only; it starts in "
+                              "the moves between the views, on the keyframes so far, and "
+                              "what those do not use trains after the last view.")
     mesh_resolution: int = Field(64, ge=16, le=256, description="Voxels along the workspace's "
                                  "longest side for the collision mesh.")
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from typing import Any
 
 import cv2
@@ -63,10 +65,12 @@ def _self_filter(robot: PlannedRobot, frame: RGBDFrame) -> tuple[RGBDFrame, floa
 
 
 def capture_view(robot: PlannedRobot, q: np.ndarray, trainer: FieldTrainer,
-                 simulator: SimulatorFacilities | None = None) -> ScanView:
-    """Move to `q`, capture, add the frame as a keyframe; with a `simulator`, the truth of
-    the capture too."""
-    robot.move_joints(q)
+                 simulator: SimulatorFacilities | None = None,
+                 moving: AbstractContextManager[Any] | None = None) -> ScanView:
+    """Move to `q` (inside `moving`, the training while the arm moves), capture, add the
+    frame as a keyframe; with a `simulator`, the truth of the capture too."""
+    with moving if moving is not None else nullcontext():
+        robot.move_joints(q)
     frame, robot_fraction = _self_filter(robot, robot.backend.capture())
     k = frame.intrinsics
     kf = trainer.add_frame(frame.rgb, frame.depth, frame.pose, (k.fx, k.fy, k.cx, k.cy),
@@ -104,13 +108,16 @@ def scan_ring(scene: Scene, scan_config: ScanConfig) -> tuple[float, float, floa
 
 
 def scan(robot: PlannedRobot, trainer: FieldTrainer, goals: list[np.ndarray],
-         simulator: SimulatorFacilities | None = None) -> list[ScanView]:
+         simulator: SimulatorFacilities | None = None,
+         moving: Callable[[], AbstractContextManager[Any]] | None = None) -> list[ScanView]:
     """Capture the views at joint `goals` (`scan_goals`), in order; one that cannot be
-    reached is skipped."""
-    views = []
+    reached is skipped. `moving`: what the moves to the second view on run inside, the
+    field training on the keyframes so far while the arm moves (`FitWhileMoving`)."""
+    views: list[ScanView] = []
     for q in goals:
         try:
-            views.append(capture_view(robot, q, trainer, simulator))
+            during = moving() if moving is not None and views else None
+            views.append(capture_view(robot, q, trainer, simulator, during))
         except MotionFailed as exc:  # a view that cannot be reached is skipped, not fatal
             log.warning("scan view skipped: %s", exc)
     if not views:

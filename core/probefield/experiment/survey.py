@@ -18,7 +18,7 @@ from probefield.experiment.label_placement import label_table
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.run_state import RunState
 from probefield.experiment.scan import interaction_view_first, scan, scan_goals
-from probefield.experiment.training_budget import TrainingBudget
+from probefield.experiment.training_budget import FitWhileMoving, TrainingBudget
 from probefield.feasibility.mask import QueryMask
 from probefield.field.geometry import extract_mesh
 from probefield.field.trainer import FieldTrainer
@@ -64,7 +64,10 @@ class Survey:
             if self.goals is None:  # the ring of the first scan; a re-scan visits it again
                 self.goals = scan_goals(self.robot.kinematics, self.robot.world, self.scene,
                                         c.scan, c.seed)
-            views = scan(self.robot, self.trainer, self.goals, self.simulator)
+            seconds = (min(refit_s, c.scan.geometry_s) if refit_s is not None
+                       else c.scan.geometry_s)
+            fit = FitWhileMoving(self.budget, seconds)
+            views = scan(self.robot, self.trainer, self.goals, self.simulator, fit.moving)
             state.views = (views if self.first_view is None
                            else interaction_view_first(views, self.first_view))
             if self.first_view is None:
@@ -75,7 +78,7 @@ class Survey:
                 mode.queries = {v.keyframe: self.new_query(state, v)
                                 for v in state.query_views()}
             self.label_table(state)
-        seconds = min(refit_s, c.scan.geometry_s) if refit_s is not None else c.scan.geometry_s
+        seconds = fit.remaining_s()  # the rest of the budget the moves did not train
         rate = c.training.steps_per_second
         self.on_phase(f"fitting geometry ({seconds:.0f} s)" if rate is None
                       else f"fitting geometry ({round(seconds * rate)} steps)")

@@ -29,9 +29,11 @@ MOVING_TRAIN = "train_moving"
 
 @dataclass
 class MotionTime:
-    """Wall seconds of a motion, training thread included, owed training not."""
+    """Wall seconds of a motion, training thread included, owed training not; and the
+    training steps the motion was worth (the thread's and, in the simulator, those owed)."""
 
     seconds: float = 0.0
+    steps: int = 0
 
 
 class TrainingBudget:
@@ -59,22 +61,28 @@ class TrainingBudget:
         self.waited_s["train"] += elapsed if rate is None else steps / rate
         return elapsed
 
-    def motion_budget(self) -> Callable[[], int] | None:
+    def motion_budget(self, rate: float | None = None, cap: int | None = None
+                      ) -> Callable[[], int] | None:
         """With `steps_per_second` on a simulator, the steps the training while the arm
-        moves is worth so far: `motion_steps_per_second` per simulated second since now;
-        None: time-bound, as on a real arm."""
+        moves is worth so far: `rate` (`motion_steps_per_second` by default) per simulated
+        second since now, at most `cap`; None: time-bound, as on a real arm."""
         if self.config.steps_per_second is None or self.clock is None:
             return None
-        rate, clock, start = self.config.motion_steps_per_second, self.clock, self.clock()
-        return lambda: round(rate * (clock() - start))
+        rate = self.config.motion_steps_per_second if rate is None else rate
+        clock, start = self.clock, self.clock()
+        if cap is None:
+            return lambda: round(rate * (clock() - start))
+        return lambda: min(cap, round(rate * (clock() - start)))
 
     @contextmanager
-    def while_moving(self) -> Iterator[MotionTime]:
+    def while_moving(self, phase: str | None = "act", rate: float | None = None,
+                     cap: int | None = None) -> Iterator[MotionTime]:
         """Train in a thread while the block moves the arm, then train what the motion's
-        budget is still owed; the yielded `MotionTime` holds the block's wall seconds."""
+        budget (`motion_budget(rate, cap)`) is still owed; the yielded `MotionTime` holds
+        the block's wall seconds, added to `phase_s[phase]`, and the steps."""
         timing = MotionTime()
         start = time.perf_counter()
-        budget = self.motion_budget()
+        budget = self.motion_budget(rate, cap)
         background = self.config.background
         if background:
             self.trainer.start_background(budget)
@@ -83,7 +91,9 @@ class TrainingBudget:
         finally:
             done = self.trainer.stop_background()
             timing.seconds = time.perf_counter() - start
-            self.phase_s["act"] += timing.seconds
+            timing.steps = done
+            if phase is not None:
+                self.phase_s[phase] += timing.seconds
         if background and budget is not None:
             owed = budget()
             log.debug("training while the arm moved: %d of %d steps", done, owed)
@@ -93,3 +103,40 @@ class TrainingBudget:
                 start = time.perf_counter()
                 self.trainer.train(iterations=owed - done)
                 self.phase_s[MOVING_TRAIN] += time.perf_counter() - start
+                timing.steps = owed
+
+
+class FitWhileMoving:
+    """A fitting budget of `seconds` that the arm's motions spend first: the scan's, which
+    trains between views, while the arm moves to the next (free on the arm, as any training
+    during motion), at the standing rate (`steps_per_second`, the rate the arm's own thread
+    trains at), and fits what is left after the last view.
+
+    Scanning first and fitting after left the arm standing for the whole budget (30 s of
+    the default's, against 24 s of the scan's motion on rigidity-mix) while the thread sat
+    idle through the scan. Time-bound (a real arm without `steps_per_second`), the motions'
+    wall seconds come off the budget."""
+
+    def __init__(self, budget: TrainingBudget, seconds: float) -> None:
+        self.budget, self.seconds = budget, max(0.0, seconds)
+        self.steps, self.moving_s = 0, 0.0
+
+    @contextmanager
+    def moving(self) -> Iterator[MotionTime]:
+        rate = self.budget.config.steps_per_second
+        cap = None if rate is None else max(0, round(self.seconds * rate) - self.steps)
+        moved = MotionTime()
+        try:
+            with self.budget.while_moving(phase=None, rate=rate, cap=cap) as moved:
+                yield moved
+        finally:  # a move that failed still trained what its thread ran
+            self.steps += moved.steps
+            self.moving_s += moved.seconds
+
+    def remaining_s(self) -> float:
+        """The budget's seconds the motions did not spend: to fit after the last view."""
+        rate = self.budget.config.steps_per_second
+        if rate is None:
+            return max(0.0, self.seconds - self.moving_s) if self.budget.config.background \
+                else self.seconds
+        return max(0, round(self.seconds * rate) - self.steps) / rate
