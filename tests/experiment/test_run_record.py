@@ -97,9 +97,8 @@ def test_on_tiny_test_a_first_label_shows_on_its_object_one_interaction_later(
     interaction covers its object, IoU >= 0.5, on the map one interaction later, and each
     first label is scored. Not every one yet (issue 21's bar is 90 %): over seeds 0-3 of
     this run with the entropy rule 5 of 7 showed; with `reach`, the default since 48bf545,
-    seed 0 shows both (IoU 0.90 and 0.89 since the scan's views are solved each from the
-    one before, the scan fits while it moves and the poke descends to its press; 0.66
-    and 0.89 before)."""
+    seed 0 shows both (IoU 0.90 and 0.85 since the scan fits while it moves and the poke
+    descends to its press; 0.66 and 0.89 before)."""
     metrics, _ = small_record
     first = metrics["first_label"]["rigidity"]
     assert first["n"] >= 1, first

@@ -15,7 +15,7 @@ from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.differential_ik import DifferentialIK
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planner import PlanningFailed, plan_interaction
-from probefield.motion.scan_views import scan_views, travel_s
+from probefield.motion.scan_views import scan_views
 from probefield.robot_model.franka_parameters import READY_Q
 
 TOOL_DOWN = np.diag([1.0, -1.0, -1.0])
@@ -163,22 +163,3 @@ def test_scan_views_look_at_the_table_centre(kinematics: ArmKinematics) -> None:
         assert not world.in_collision(q)
         camera = tool_pose(kinematics, q, "wrist_camera")
         assert angle_deg(camera[:3, 2], centre - camera[:3, 3]) < 5.0
-
-
-def test_the_scan_moves_from_view_to_view_without_swinging_into_another_arm_branch(
-        kinematics: ArmKinematics) -> None:
-    """Each view's configuration is about the nearest the arm has to the view before: the
-    seven joints reach a view in a family of configurations, and one picked for nearness to
-    the ready pose alone cost the scan a 9 s move (joints 1 and 3 turning 3-4 rad against
-    each other) to end where a short one would have."""
-    world = CollisionWorld(kinematics)
-    views = scan_views(kinematics, world, np.array([0.5, 0.0, 0.0]))
-    assert len(views) >= 4
-    before = READY
-    for q in views:
-        camera = torch.tensor(tool_pose(kinematics, q, "wrist_camera"))
-        torch.manual_seed(1)
-        near, ok = kinematics.solve_ik(camera, seeds=torch.tensor(before), tool="wrist_camera")
-        if bool(ok[0]) and not world.in_collision(near[0].double().numpy(), margin=0.02):
-            assert travel_s(before, q) <= travel_s(before, near[0].double().numpy()) + 0.05
-        before = q

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from probefield.motion.collision_world import CollisionWorld
 from probefield.motion.kinematics import ArmKinematics
-from probefield.robot_model.franka_parameters import READY_Q, VELOCITY_LIMITS
+from probefield.robot_model.franka_parameters import READY_Q
 from probefield_sdk import Pose
 
 log = logging.getLogger(__name__)
@@ -24,9 +24,6 @@ log = logging.getLogger(__name__)
 CAMERA = "wrist_camera"
 #: Camera rolls tried per view, preferred first (0: the `Pose.approaching` convention).
 ROLLS_RAD = (0.0, np.pi / 2, -np.pi / 2, np.pi)
-#: Each roll's half-turn partner in `ROLLS_RAD`: the same view upside down, which covers
-#: the same patch of table (a quarter turn would trade a landscape view for a portrait one).
-HALF_TURN = (3, 2, 1, 0)
 
 
 def view_poses(table_center: NDArray, n: int, radius: float, height: float,
@@ -58,13 +55,7 @@ def scan_views(
     """Collision-free joint configurations (7,) of the reachable views of the ring.
 
     All views go to IK in one batch, seeded at the ready pose (so the solutions stay in the
-    elbow-up branch the scan moves between); `seed` fixes the random restarts. The first
-    roll about the optical axis that works decides what the view covers; that roll and its
-    half turn (the same image upside down) are then solved again from the view before (the
-    ready pose, where a run starts, for the first), and the configuration the arm reaches
-    soonest is kept: from the ready pose, neighbouring views came out in other arm branches,
-    with joints 1 and 3 turning 3-4 rad against each other and joint 7 up to 3.2 rad
-    between views.
+    elbow-up branch the scan moves between); `seed` fixes the random restarts.
     """
     poses = view_poses(table_center, n, radius, height, phase_rad)
     torch.manual_seed(seed)
@@ -74,31 +65,13 @@ def scan_views(
     q, ok = kinematics.solve_ik(targets, seeds=torch.tensor(READY_Q), tool=CAMERA)
     q_np = q.double().cpu().numpy()
     keep = ok.cpu().numpy() & ~world.in_collision_batch(q_np, margin=margin_m)
-    views: list[NDArray[np.float64]] = []
-    before = np.asarray(READY_Q, dtype=float)
+    views = []
     for rows in np.arange(len(targets)).reshape(n, len(rolls)):
         good = rows[keep[rows]]
-        if not len(good):
-            continue
-        first = int(good[0])
-        # the roll the batch chose and its half turn, solved again from the view before:
-        # seeded at the ready pose, neighbouring views land in other arm branches
-        pair = targets[[first, int(rows[HALF_TURN[first - rows[0]]])]]
-        near, reached = kinematics.solve_ik(pair, seeds=torch.tensor(before), tool=CAMERA)
-        near_np = near.double().cpu().numpy()
-        reached_np = reached.cpu().numpy() & ~world.in_collision_batch(near_np,
-                                                                      margin=margin_m)
-        choices = [q_np[first], *near_np[reached_np]]
-        before = min(choices, key=lambda q: travel_s(before, q))
-        views.append(before)
+        if len(good):
+            views.append(q_np[good[0]])
     log.info("scan views: %d of %d reachable and collision-free", len(views), n)
     return views
-
-
-def travel_s(q0: NDArray, q1: NDArray) -> float:
-    """Seconds of a joint move at full speed, in proportion to what any smooth profile
-    takes: the joint furthest from its goal for its speed limit."""
-    return float(np.max(np.abs(np.asarray(q1) - q0) / np.asarray(VELOCITY_LIMITS)))
 
 
 def _roll(angle: float) -> NDArray[np.float64]:
