@@ -39,19 +39,32 @@ def test_on_a_real_arm_robot_time_is_the_wall_time():
 
 
 class _SlowThread:
-    """A trainer whose background thread managed `done` steps while the arm moved."""
+    """A trainer whose background thread gets `done` steps through each motion (fewer
+    where the motion's budget is smaller)."""
 
     def __init__(self, done: int) -> None:
-        self.done, self.after = done, []
+        self.done, self.after, self.limits = done, [], []
 
-    def start_background(self, budget) -> None:
-        self.budget = budget
+    def start_background(self, limit) -> None:
+        self.limits.append(limit)
 
     def stop_background(self) -> int:
-        return self.done
+        return min(self.done, self.limits[-1]()) if self.limits[-1] else self.done
 
     def train(self, iterations: int | None = None, seconds: float | None = None) -> None:
         self.after.append(iterations)
+
+
+def _simulated(trainer, config):
+    """(the simulator's clock, the run's state, a training budget on that clock)."""
+    from probefield.experiment.training_budget import TrainingBudget
+
+    sim = {"t": 0.0}
+    state = RunState(table=TableModel(0.0), first_view_only=True,
+                     motion_clock=lambda: sim["t"])
+    state.start_clocks()
+    return sim, state, TrainingBudget(trainer, config, lambda: sim["t"], state.phase_s,
+                                      state.waited_s)
 
 
 def test_motion_training_the_simulator_ran_behind_on_is_not_waited_on():
@@ -59,15 +72,11 @@ def test_motion_training_the_simulator_ran_behind_on_is_not_waited_on():
     them faster, so the thread falls behind and the rest is trained after the motion. That
     catching up is the motion's training, not time the arm stands still for."""
     from probefield.experiment.run_config import TrainingSchedule
-    from probefield.experiment.training_budget import MOVING_TRAIN, TrainingBudget
+    from probefield.experiment.training_budget import MOVING_TRAIN
 
-    sim = {"t": 0.0}
-    state = RunState(table=TableModel(0.0), first_view_only=True,
-                     motion_clock=lambda: sim["t"])
-    state.start_clocks()
     trainer = _SlowThread(done=40)
     config = TrainingSchedule(steps_per_second=30.0, motion_steps_per_second=30.0)
-    budget = TrainingBudget(trainer, config, lambda: sim["t"], state.phase_s, state.waited_s)
+    sim, state, budget = _simulated(trainer, config)
     with budget.while_moving():
         sim["t"] += 20.0  # 20 simulated seconds of motion: 600 steps owed, 40 done
     assert trainer.after == [560]
@@ -93,18 +102,12 @@ def test_training_at_a_configured_rate_costs_the_arm_its_budget_however_slow_the
     only slower; its robot time must not grow with the load either, or the same run's
     time to 0.9 would depend on what ran beside it."""
     from probefield.experiment.run_config import TrainingSchedule
-    from probefield.experiment.training_budget import TrainingBudget
 
     config = TrainingSchedule(steps_per_second=20.0)
     times = []
     for step_s in (0.0, 0.02):  # idle, then a step every 20 ms: 2.5x slower than 20 steps/s
-        sim = {"t": 0.0}
-        state = RunState(table=TableModel(0.0), first_view_only=True,
-                         motion_clock=lambda sim=sim: sim["t"])
-        state.start_clocks()
         trainer = _LoadedMachine(step_s)
-        budget = TrainingBudget(trainer, config, lambda sim=sim: sim["t"], state.phase_s,
-                                state.waited_s)
+        sim, state, budget = _simulated(trainer, config)
         sim["t"] += 5.0
         wall = budget.train(0.5)
         assert trainer.steps == 10
@@ -129,35 +132,15 @@ def test_a_resumed_run_counts_the_earlier_sessions_waiting_from_the_record():
         assert state.wall_s() == pytest.approx(100.0, abs=0.05)
 
 
-class _ThreadAtRate:
-    """A trainer whose background thread gets `done` steps through each motion."""
-
-    def __init__(self, done: int) -> None:
-        self.done, self.after, self.limits = done, [], []
-
-    def start_background(self, limit) -> None:
-        self.limits.append(limit)
-
-    def stop_background(self) -> int:
-        return min(self.done, self.limits[-1]())
-
-    def train(self, iterations: int | None = None, seconds: float | None = None) -> None:
-        self.after.append(iterations)
-
-
 def test_the_scan_fits_while_the_arm_moves_between_views_and_the_rest_after():
     """The scan's fitting budget trains in the moves between views, at the standing rate
     (a real arm's thread trains through them); only what is left waits after the last."""
     from probefield.experiment.run_config import TrainingSchedule
-    from probefield.experiment.training_budget import FitWhileMoving, TrainingBudget
+    from probefield.experiment.training_budget import FitWhileMoving
 
-    sim = {"t": 0.0}
-    state = RunState(table=TableModel(0.0), first_view_only=True,
-                     motion_clock=lambda: sim["t"])
-    state.start_clocks()
-    trainer = _ThreadAtRate(done=10)
+    trainer = _SlowThread(done=10)
     config = TrainingSchedule(steps_per_second=30.0, motion_steps_per_second=1.0)
-    budget = TrainingBudget(trainer, config, lambda: sim["t"], state.phase_s, state.waited_s)
+    sim, state, budget = _simulated(trainer, config)
     fit = FitWhileMoving(budget, 30.0)  # 900 steps
     for _ in range(3):  # three 5 s moves: 150 steps each, 10 by the thread, 140 owed
         with fit.moving():
