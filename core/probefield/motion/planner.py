@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from probefield.motion.collision_world import TOOL_LINKS, CollisionWorld
 from probefield.motion.differential_ik import DifferentialIK
 from probefield.motion.kinematics import ArmKinematics, ArrayOrTensor
-from probefield_sdk import MotionFailed, Pose, unit
+from probefield_sdk import MotionFailed, Pose, angle_to, unit
 
 log = logging.getLogger(__name__)
 
@@ -181,11 +181,12 @@ def _straight_back_to(kinematics: ArmKinematics, world: CollisionWorld, q0: NDAr
     offset = now[:3, 3] - pose.position  # straight back: a positive multiple of the axis
     distance = float(offset @ axis)
     sideways = float(np.linalg.norm(offset - distance * axis))
+    tilt = np.radians(BACK_TILT_DEG)
     if not (0.0 < distance <= RETRACT_M and sideways <= BACK_SIDEWAYS_M
-            and angle_deg(axis, pose.rotation[:, 2]) <= BACK_TILT_DEG
-            and angle_deg(axis, lift[:3, 2]) <= BACK_TILT_DEG):
+            and angle_to(axis, pose.rotation[:, 2]) <= tilt
+            and angle_to(axis, lift[:3, 2]) <= tilt):
         return None
-    if not pose.free_roll and angle_deg(now[:3, 0], pose.rotation[:, 0]) > BACK_TILT_DEG:
+    if not pose.free_roll and angle_to(now[:3, 0], pose.rotation[:, 0]) > tilt:
         return None
     goal = now.copy()  # the tool's rotation now: the goal's, or a free roll kept
     goal[:3, 3] = pose.position
@@ -206,9 +207,6 @@ def _straight_back_to(kinematics: ArmKinematics, world: CollisionWorld, q0: NDAr
         return None
     return chain[1:]
 
-
-def angle_deg(a: NDArray, b: NDArray) -> float:
-    return float(np.degrees(np.arccos(np.clip(np.dot(unit(a), unit(b)), -1.0, 1.0))))
 
 
 def plan_joint_path(
