@@ -64,9 +64,8 @@ class Survey:
             if self.goals is None:  # the ring of the first scan; a re-scan visits it again
                 self.goals = scan_goals(self.robot.kinematics, self.robot.world, self.scene,
                                         c.scan, c.seed)
-            seconds = (min(refit_s, c.scan.geometry_s) if refit_s is not None
-                       else c.scan.geometry_s)
-            fit = FitWhileMoving(self.budget, seconds)
+            fit = FitWhileMoving(self.budget, min(refit_s, c.scan.geometry_s)
+                                 if refit_s is not None else c.scan.geometry_s)
             views = scan(self.robot, self.trainer, self.goals, self.simulator, fit.moving)
             state.views = (views if self.first_view is None
                            else interaction_view_first(views, self.first_view))

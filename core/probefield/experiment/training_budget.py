@@ -136,7 +136,8 @@ class FitWhileMoving:
     def remaining_s(self) -> float:
         """The budget's seconds the motions did not spend: to fit after the last view."""
         rate = self.budget.config.steps_per_second
-        if rate is None:
-            return max(0.0, self.seconds - self.moving_s) if self.budget.config.background \
-                else self.seconds
-        return max(0, round(self.seconds * rate) - self.steps) / rate
+        if rate is not None:
+            return max(0, round(self.seconds * rate) - self.steps) / rate
+        if not self.budget.config.background:  # no thread trained during the moves
+            return self.seconds
+        return max(0.0, self.seconds - self.moving_s)

@@ -195,18 +195,10 @@ def _straight_back_to(kinematics: ArmKinematics, world: CollisionWorld, q0: NDAr
     reached = kinematics.link_transforms_numpy(path[-1])[kinematics.frame_index[tool], 0]
     if np.linalg.norm(reached[:3, 3] - pose.position) > BACK_SIDEWAYS_M:
         return None
-    # as `_depart`: only the tool may touch, only until the last configuration that does;
-    # the end passes the goal's own check
-    hits = np.flatnonzero(world.in_collision_batch(path, margin=s.margin_m))
-    first = int(hits[-1]) + 1 if len(hits) else 0
-    if (first >= len(path) or world.in_collision_batch(path[:first], allowed=TOOL_LINKS).any()
-            or world.in_collision(path[-1], margin=s.margin_m, measuring=tool)):
+    # a way out of the contact, as `_depart`'s, that ends where the goal's own check passes
+    if world.in_collision(path[-1], margin=s.margin_m, measuring=tool):
         return None
-    chain = _few(path)
-    if first == 0 and not _free(world, chain, s):
-        return None
-    return chain[1:]
-
+    return _way_out(world, path, s)
 
 
 def plan_joint_path(
@@ -359,25 +351,33 @@ def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
         raise PlanningFailed(NO_CLEAR_PATH, "the arm (not only its tool) is in contact: it "
                              "stays where it is")
     for path in _escape_paths(q0, s, kinematics):
-        free = ~world.in_collision_batch(path, margin=s.margin_m)
-        tool_only = ~world.in_collision_batch(path, allowed=TOOL_LINKS)
-        hits = np.flatnonzero(~free)
-        # clear from just after the last configuration that touches. The retract runs
-        # back along the way the tool came in, which was checked clear when it came: what
-        # it crosses now is what the tool touches, or the old place of an object the act
-        # itself moved, still in the mesh and the last capture. A tool wholly inside such
-        # a place reads as free to FCL until it crosses the surface on its way out.
-        first = int(hits[-1]) + 1 if len(hits) else 0
-        if first < len(path) and tool_only[:first].all():
-            chain = _few(path)
-            if first == 0 and not _free(world, chain, s):
-                continue  # near, not touching: every segment must keep the cap
-            return path[-1], chain[1:]
+        chain = _way_out(world, path, s)
+        if chain is not None:
+            return path[-1], chain
     if not touching:
         return q0, []
     raise PlanningFailed(NO_CLEAR_PATH, "no way out of the contact: neither retracting the "
                          f"tool {RETRACT_M * 100:.0f} cm along its axis nor lifting it "
                          f"{ESCAPE_LIFT_M * 100:.0f} cm gets it clear")
+
+
+def _way_out(world: CollisionWorld, path: NDArray, s: PlannerSettings
+             ) -> list[NDArray] | None:
+    """The waypoints (start left out) of a straight `path` out of a contact, or None where
+    it is no way out: only the tool links may touch, and only until the last configuration
+    that touches; clear from just after it. The retract runs back along the way the tool
+    came in, which was checked clear when it came: what it crosses now is what the tool
+    touches, or the old place of an object the act itself moved, still in the mesh and the
+    last capture. A tool wholly inside such a place reads as free to FCL until it crosses
+    the surface on its way out."""
+    hits = np.flatnonzero(world.in_collision_batch(path, margin=s.margin_m))
+    first = int(hits[-1]) + 1 if len(hits) else 0
+    if first >= len(path) or world.in_collision_batch(path[:first], allowed=TOOL_LINKS).any():
+        return None
+    chain = _few(path)
+    if first == 0 and not _free(world, chain, s):
+        return None  # near, not touching: every segment must keep the cap
+    return chain[1:]
 
 
 def _escape_paths(q0: NDArray, s: PlannerSettings, kinematics: ArmKinematics
