@@ -75,9 +75,10 @@ def test_the_record_keeps_the_robots_time_beside_the_wall_time(small_record):
     assert robot == sorted(robot) and robot[0] > 0  # the scan moved the arm and fitted
     waited = metrics["waited_s"]
     assert metrics["rescans"] == 0
-    # 2 s after each of the 4 pokes at 30 steps a second; the scan's 8 s of fitting went
-    # into the moves between its views (about 20 s of them), which the arm does not wait on
-    assert waited["train"] == pytest.approx(4 * 2.0)
+    # the scan's 8 s of fitting went into the moves between its views (about 20 s of
+    # them), and each poke's 2 s on its label into the return to the view (3-6 s each):
+    # the arm waited on none of it
+    assert waited["train"] == pytest.approx(0.0)
     assert metrics["phase_s"]["train_moving"] > 0
     assert waited["select"] == pytest.approx(metrics["phase_s"]["select"])
     waited = sum(waited[p] for p in ("train", "select", "mesh"))
@@ -97,8 +98,9 @@ def test_on_tiny_test_a_first_label_shows_on_its_object_one_interaction_later(
     interaction covers its object, IoU >= 0.5, on the map one interaction later, and each
     first label is scored. Not every one yet (issue 21's bar is 90 %): over seeds 0-3 of
     this run with the entropy rule 5 of 7 showed; with `reach`, the default since 48bf545,
-    seed 0 shows both (IoU 0.90 and 0.85 since the scan fits while it moves and the poke
-    descends to its press; 0.66 and 0.89 before)."""
+    seed 0 shows both (IoU 0.90 and 0.88 since the label trains while the arm returns to
+    the view; 0.90 and 0.85 since the scan fits while it moves and the poke descends to its
+    press; 0.66 and 0.89 before)."""
     metrics, _ = small_record
     first = metrics["first_label"]["rigidity"]
     assert first["n"] >= 1, first

@@ -43,7 +43,7 @@ from probefield.experiment.scan import planning_models
 from probefield.experiment.scene_changes import REFIT_S, SceneUpdate
 from probefield.experiment.survey import Survey
 from probefield.experiment.target_choice import TargetChooser
-from probefield.experiment.training_budget import TrainingBudget
+from probefield.experiment.training_budget import FitWhileMoving, TrainingBudget
 from probefield.experiment.transfer_safety import TransferSafetyLog
 from probefield.feasibility.unreadable import READING_FAILURES
 from probefield.field.config import preset
@@ -235,7 +235,7 @@ class Experimenter:
 
     def _interact(self, index: int, mode: ActiveMode, selection: Selection,
                   maps: list[ViewMaps], select_s: float) -> Interaction:
-        """One interaction: act, get back, label, look again, train, record."""
+        """One interaction: act, label, get back (training on the label), look again, record."""
         state, train_s = self.state, self.config.training.per_interaction_s
         view_maps = maps[selection.view]
         view = view_maps.view
@@ -246,13 +246,17 @@ class Experimenter:
         outcome = act(mode, self.robot, target, self.budget)
         _step(index + 1, "returning")
         timings = {"select_s": select_s, "act_s": outcome.act_s}
-        t0 = time.perf_counter()
-        self._return_to_view()
+        # the label goes in first, so that the field trains on it while the arm goes back
+        # to the view (the scan's `FitWhileMoving`): the arm does not stand still for it
+        # after; a scene-changing mode spends half of it there, before the old keyframe goes
         labelled = self._label(index + 1, mode, view_maps, selection, outcome)
-        timings["return_s"] = time.perf_counter() - t0
         changes = mode.parts.manifest.changes_scene
-        # a scene-changing mode trains on its label before the old keyframe goes
-        timings["train_s"] = self.budget.train(train_s / 2 if changes else 0.0)
+        fit = FitWhileMoving(self.budget, train_s / 2 if changes else train_s)
+        t0 = time.perf_counter()
+        with fit.moving():
+            self._return_to_view()
+        timings["return_s"] = time.perf_counter() - t0
+        timings["train_s"] = self.budget.train(fit.remaining_s())
         t0 = time.perf_counter()
         entry = self._entry(index, mode, selection, view_maps, outcome, labelled)
         entry.views_ranked = len(maps)
@@ -261,7 +265,7 @@ class Experimenter:
         timings["return_s"] += time.perf_counter() - t0
         _step(index + 1, "training")
         self.observer.phase("train", index + 1)
-        timings["train_s"] += self.budget.train(train_s / 2 if changes else train_s)
+        timings["train_s"] += self.budget.train(train_s / 2 if changes else 0.0)
         if state.mesh_stale:
             with state.timed("mesh"):
                 self.survey.update_mesh(state)

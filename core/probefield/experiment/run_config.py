@@ -57,8 +57,10 @@ class ScanConfig(_Model):
 class TrainingSchedule(_Model):
     """Training between interactions."""
 
-    per_interaction_s: float = Field(2.0, ge=0.0, description="Training (s) after each label, "
-                                     "besides the training that runs while the robot moves.")
+    per_interaction_s: float = Field(2.0, ge=0.0, description="Training (s) on each label, "
+                                     "first while the robot returns to the view (it waits "
+                                     "only on what the return leaves), besides the training "
+                                     "that runs while it acts.")
     background: bool = Field(True, description="Keep training in a thread while the robot "
                              "moves (the paper's online mapping).")
     steps_per_second: float | None = Field(None, gt=0.0, description="Turn every training "
