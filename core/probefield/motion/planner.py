@@ -34,53 +34,28 @@ import torch
 from numpy.typing import NDArray
 
 from probefield.motion.collision_world import TOOL_LINKS, CollisionWorld
+from probefield.motion.contact_departure import (
+    RETRACT_M,
+    depart,
+    few_stops,
+    segments_free,
+    straight_back_to,
+    straight_tool_path,
+    travel_clear,
+)
 from probefield.motion.differential_ik import DifferentialIK
 from probefield.motion.kinematics import ArmKinematics, ArrayOrTensor
-from probefield_sdk import MotionFailed, Pose, angle_to, unit
+from probefield.motion.plan_types import LIFT_FRAME, NO_CLEAR_PATH, PlannerSettings, PlanningFailed
+from probefield_sdk import Pose, unit
+
+__all__ = ["NO_CLEAR_PATH", "RETRACT_M", "InteractionPlan", "PlannerSettings", "PlanningFailed",
+           "act_path", "plan_interaction", "plan_joint_path", "plan_transfer"]
 
 log = logging.getLogger(__name__)
 
-#: The frame lifted to `safe_height_m` when a straight transfer between joint goals is blocked.
-LIFT_FRAME = "poke_tip"
-#: How far a tool in contact backs off along its own axis (the approach it came in on)
-#: before the rest of a transfer is planned: more than any mode's standoff-plus-press.
-RETRACT_M = 0.08
-#: How far the tool rises straight up to leave a contact the retract cannot leave.
-ESCAPE_LIFT_M = 0.08
 #: How far back along the tool axis the straight last stretch into a goal near a surface
 #: starts: further than a reading's standoff, so that it begins clear by the full margin.
 APPROACH_M = 0.06
-#: Straight joint segments a Cartesian stretch along the tool axis is executed in.
-AXIS_SEGMENTS = 4
-#: How near the way back along the tool axis a goal must lie to be retracted to in a
-#: straight line (`_straight_back_to`): a pre-contact pose the tool came down from is on
-#: it to within the press's sideways give (a tip that slid off an edge, a few mm).
-BACK_SIDEWAYS_M = 0.005
-BACK_TILT_DEG = 2.0
-#: The reason of a transfer that found no checked way: the arm stays where it is.
-NO_CLEAR_PATH = "no_clear_path"
-
-
-class PlanningFailed(MotionFailed):
-    """No plan: `reason` is 'no_ik' (unreachable), 'collision' (the goal itself collides, or
-    no free path from a free start), 'no_clear_path' (no checked way out of a contact) or
-    'workspace'."""
-
-    def __init__(self, reason: str, message: str | None = None) -> None:
-        super().__init__(message or reason, reason=reason)
-
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    """Knobs of the transfer planner; the defaults suit a tabletop Panda scene."""
-
-    max_step_rad: float = 0.05
-    margin_m: float = 0.01
-    safe_height_m: float = 0.45
-    random_tries: int = 40
-    via_noise_rad: float = 0.6
-    act_steps: int = 20
-    seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -159,46 +134,11 @@ def plan_transfer(
         raise PlanningFailed("no_ik", f"{tool} pose at {np.round(pose.position, 3)} unreachable")
     if world.in_collision(goal, margin=s.margin_m, measuring=tool):
         raise PlanningFailed("collision", f"{tool} at {np.round(pose.position, 3)} collides")
-    back = _straight_back_to(kinematics, world, q0, pose, tool, s)
+    back = straight_back_to(kinematics, world, q0, pose, tool, s)
     if back is not None:
         return back
-    departed = _depart(world, q0, s, kinematics)
+    departed = depart(world, q0, s, kinematics)
     return _from_start(kinematics, world, q0, departed, goal, tool, s, measuring=tool)
-
-
-def _straight_back_to(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
-                      pose: Pose, tool: str, s: PlannerSettings) -> list[NDArray] | None:
-    """A straight line to `pose` where it lies back along the tool's own axis from a tool
-    near or in contact (a press or a reading returning to its pre-contact pose): the
-    retract stops there, instead of going `RETRACT_M` and coming back down to it. None:
-    the goal is elsewhere, or that line is not clear (then `_depart` and a transfer)."""
-    if _travel_clear(world, q0, s)[0]:
-        return None
-    frames = kinematics.link_transforms_numpy(q0)
-    now = frames[kinematics.frame_index[tool], 0]
-    lift = frames[kinematics.frame_index[LIFT_FRAME], 0]
-    axis = now[:3, 2]
-    offset = now[:3, 3] - pose.position  # straight back: a positive multiple of the axis
-    distance = float(offset @ axis)
-    sideways = float(np.linalg.norm(offset - distance * axis))
-    tilt = np.radians(BACK_TILT_DEG)
-    if not (0.0 < distance <= RETRACT_M and sideways <= BACK_SIDEWAYS_M
-            and angle_to(axis, pose.rotation[:, 2]) <= tilt
-            and angle_to(axis, lift[:3, 2]) <= tilt):
-        return None
-    if not pose.free_roll and angle_to(now[:3, 0], pose.rotation[:, 0]) > tilt:
-        return None
-    goal = now.copy()  # the tool's rotation now: the goal's, or a free roll kept
-    goal[:3, 3] = pose.position
-    path = np.concatenate([q0[None], DifferentialIK(kinematics, LIFT_FRAME).cartesian_path(
-        q0, goal @ np.linalg.inv(now) @ lift, s.act_steps)])
-    reached = kinematics.link_transforms_numpy(path[-1])[kinematics.frame_index[tool], 0]
-    if np.linalg.norm(reached[:3, 3] - pose.position) > BACK_SIDEWAYS_M:
-        return None
-    # a way out of the contact, as `_depart`'s, that ends where the goal's own check passes
-    if world.in_collision(path[-1], margin=s.margin_m, measuring=tool):
-        return None
-    return _way_out(world, path, s)
 
 
 def plan_joint_path(
@@ -218,7 +158,7 @@ def plan_joint_path(
     s = settings or PlannerSettings()
     q0 = _numpy(q_current).reshape(-1)
     q_goal = _numpy(goal).reshape(-1)
-    departed = _depart(world, q0, s, kinematics)
+    departed = depart(world, q0, s, kinematics)
     if world.in_collision(q_goal, margin=s.margin_m, measuring=measuring):
         raise PlanningFailed("collision", "the joint goal collides")
     return _from_start(kinematics, world, q0, departed, q_goal, LIFT_FRAME, s, measuring)
@@ -228,7 +168,7 @@ def _from_start(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
                 departed: tuple[NDArray, list[NDArray]], goal: NDArray, tool: str,
                 s: PlannerSettings, measuring: str | None = None
                 ) -> list[NDArray[np.float64]]:
-    """The departure (`_depart`'s), then the transfer to `goal`. A start just clear of a
+    """The departure (`depart`'s), then the transfer to `goal`. A start just clear of a
     surface (a pre-contact pose the arm came back to, a hair away from where it was
     planned) is left along the tool axis too when no transfer is found from where it is:
     the mirror of the straight approach it came in on."""
@@ -239,7 +179,7 @@ def _from_start(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
     except PlanningFailed:
         if departure:
             raise
-        start, departure = _depart(world, q0, s, kinematics, always=True)
+        start, departure = depart(world, q0, s, kinematics, always=True)
         if not departure:
             raise
         return [*departure, *_travel_to(kinematics, world, start, goal, tool, s, True,
@@ -281,30 +221,6 @@ def _travel_to(kinematics: ArmKinematics, world: CollisionWorld, start: NDArray,
     raise PlanningFailed(NO_CLEAR_PATH, f"{refused} after leaving the contact") from refused
 
 
-def _travel_clear(world: CollisionWorld, q: NDArray, s: PlannerSettings) -> NDArray[np.bool_]:
-    """Which configurations keep the full margin with every link, the tool's included."""
-    return ~world.in_collision_batch(np.atleast_2d(q), margin=s.margin_m, tool_margin=s.margin_m)
-
-
-def _straight(kinematics: ArmKinematics, q: NDArray, s: PlannerSettings, *,
-              back: float = 0.0, up: float = 0.0) -> NDArray:
-    """Joint configurations moving the tool in a straight line from `q` (first row `q`),
-    by differential IK: `back` metres back along its own axis, then `up` metres up."""
-    hand = kinematics.link_transforms_numpy(q)[kinematics.frame_index[LIFT_FRAME], 0]
-    goal = hand.copy()
-    goal[:3, 3] -= back * hand[:3, 2]  # every tool frame's +z is the tool axis
-    goal[2, 3] += up
-    ik = DifferentialIK(kinematics, LIFT_FRAME)
-    return np.concatenate([q[None], ik.cartesian_path(q, goal, s.act_steps)])
-
-
-def _few(path: NDArray, segments: int = AXIS_SEGMENTS) -> list[NDArray]:
-    """A few configurations along a fine Cartesian path (its ends included): the robot
-    moves between them in straight joint lines, each one checked."""
-    keep = np.unique(np.linspace(0, len(path) - 1, segments + 1).round().astype(int))
-    return [path[k] for k in keep]
-
-
 def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDArray,
                     s: PlannerSettings, measuring: str | None = None) -> list[NDArray]:
     """[goal] for a goal clear by the full margin; else the configurations of a straight
@@ -316,88 +232,20 @@ def _final_approach(kinematics: ArmKinematics, world: CollisionWorld, goal: NDAr
     sideways sweep grazes. Coming in along the axis, the tool meets only what lies ahead.
     When no such approach exists, [goal] (the transfer then keeps the tool's cap).
     """
-    if _travel_clear(world, goal, s)[0]:
+    if travel_clear(world, goal, s)[0]:
         return [goal]
-    back = _straight(kinematics, goal, s, back=APPROACH_M)[::-1]
-    chain = _few(back)
-    if not _travel_clear(world, chain[0], s)[0] or not _free(world, chain, s,
+    back = straight_tool_path(kinematics, goal, s, back=APPROACH_M)[::-1]
+    chain = few_stops(back)
+    if not travel_clear(world, chain[0], s)[0] or not segments_free(world, chain, s,
                                                              measuring=measuring):
         return [goal]
     return chain
-
-
-def _depart(world: CollisionWorld, q0: NDArray, s: PlannerSettings,
-            kinematics: ArmKinematics, always: bool = False
-            ) -> tuple[NDArray, list[NDArray]]:
-    """(where planning starts, waypoints to get there) when the tool starts near or in
-    contact with something.
-
-    After a press or a push the tool touches (or nearly touches) the object or the table,
-    so every path from there "collides"; after a reading it hovers a centimetre over the
-    surface. The tool leaves the way it came in: a straight Cartesian retract of
-    `RETRACT_M` along its own axis, else straight up (a tool that came in sideways under an
-    overhang). Only the tool links may touch on the way, only until the last configuration
-    that touches, and the whole retract is taken: where the model first says "clear" is
-    where the mesh is least sure (the tool beside an edge it slid down). A joint path that
-    drags the touching tool towards the goal is never taken: it sweeps the tool across
-    whatever it touches. A tool near (not touching) a surface with no straight way back
-    plans from where it is, with the tool's cap. `always`: retract even from a start clear
-    by the full margin.
-    """
-    if not always and _travel_clear(world, q0, s)[0]:
-        return q0, []
-    touching = world.in_collision(q0, margin=s.margin_m)
-    if touching and world.in_collision(q0, allowed=TOOL_LINKS):
-        raise PlanningFailed(NO_CLEAR_PATH, "the arm (not only its tool) is in contact: it "
-                             "stays where it is")
-    for path in _escape_paths(q0, s, kinematics):
-        chain = _way_out(world, path, s)
-        if chain is not None:
-            return path[-1], chain
-    if not touching:
-        return q0, []
-    raise PlanningFailed(NO_CLEAR_PATH, "no way out of the contact: neither retracting the "
-                         f"tool {RETRACT_M * 100:.0f} cm along its axis nor lifting it "
-                         f"{ESCAPE_LIFT_M * 100:.0f} cm gets it clear")
-
-
-def _way_out(world: CollisionWorld, path: NDArray, s: PlannerSettings
-             ) -> list[NDArray] | None:
-    """The waypoints (start left out) of a straight `path` out of a contact, or None where
-    it is no way out: only the tool links may touch, and only until the last configuration
-    that touches; clear from just after it. The retract runs back along the way the tool
-    came in, which was checked clear when it came: what it crosses now is what the tool
-    touches, or the old place of an object the act itself moved, still in the mesh and the
-    last capture. A tool wholly inside such a place reads as free to FCL until it crosses
-    the surface on its way out."""
-    hits = np.flatnonzero(world.in_collision_batch(path, margin=s.margin_m))
-    first = int(hits[-1]) + 1 if len(hits) else 0
-    if first >= len(path) or world.in_collision_batch(path[:first], allowed=TOOL_LINKS).any():
-        return None
-    chain = _few(path)
-    if first == 0 and not _free(world, chain, s):
-        return None  # near, not touching: every segment must keep the cap
-    return chain[1:]
-
-
-def _escape_paths(q0: NDArray, s: PlannerSettings, kinematics: ArmKinematics
-                  ) -> list[NDArray]:
-    """Straight tool motions out of a contact: back along the tool axis, then up."""
-    return [_straight(kinematics, q0, s, back=RETRACT_M),
-            _straight(kinematics, q0, s, up=ESCAPE_LIFT_M)]
 
 
 def _solve(kinematics: ArmKinematics, pose: NDArray, seed: NDArray, tool: str
            ) -> NDArray | None:
     q, ok = kinematics.solve_ik(pose[None], seeds=torch.as_tensor(seed), tool=tool)
     return q[0].double().cpu().numpy() if bool(ok[0]) else None
-
-
-def _free(world: CollisionWorld, chain: list[NDArray], s: PlannerSettings,
-          tool_margin: float | None = None, measuring: str | None = None) -> bool:
-    return not any(world.path_collides(a, b, s.max_step_rad, s.margin_m,
-                                       tool_margin=tool_margin, measuring=measuring)
-                   for a, b in itertools.pairwise(chain))
 
 
 def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray,
@@ -413,7 +261,7 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
     `tool_margin` is the tool links' clearance (default: the world's cap; with `measuring`,
     as in `CollisionWorld.in_collision_batch`).
     """
-    if _free(world, [q0, q_pre], s, tool_margin, measuring):
+    if segments_free(world, [q0, q_pre], s, tool_margin, measuring):
         return []
     lift_sets: list[list[NDArray]] = []
     # the tool's own frame lifted, and the probe tip's (what the selection's check lifts:
@@ -442,7 +290,7 @@ def _transfer_vias(kinematics: ArmKinematics, world: CollisionWorld, q0: NDArray
         if any(world.in_collision(v, margin=s.margin_m, tool_margin=tool_margin,
                                   measuring=measuring) for v in vias):
             continue
-        if _free(world, [q0, *vias, q_pre], s, tool_margin, measuring):
+        if segments_free(world, [q0, *vias, q_pre], s, tool_margin, measuring):
             log.debug("transfer found with %d vias", len(vias))
             return vias
     raise PlanningFailed("collision", "no collision-free transfer found")
