@@ -9,9 +9,9 @@ from probefield.experiment.run_state import CURVE_CLOCKS
 
 #: A run small enough for the default suite: a few interactions, seconds of training,
 #: counted in steps so that a busy CI machine trains these runs as much as an idle one.
-#: The training after each label is the default's (2 s): with a quarter of it a first label
-#: showed on its object one interaction later on one seed of the honest world and not on
-#: the next, which is luck, not the behaviour the tests hold.
+#: The training after each label is half the default's (2 s of 4): with a quarter of it a
+#: first label showed on its object one interaction later on one seed of the honest world
+#: and not on the next, which is luck, not the behaviour the tests hold.
 SMALL = {
     "scene": "tiny-test", "interactions": 4, "scan.geometry_s": 8.0, "scan.views": 6,
     "training.per_interaction_s": 2.0, "training.steps_per_second": 30.0,

@@ -38,7 +38,8 @@ SHORT_RUN = {
 #: from one new frame after each interaction, and the planner's mesh is rebuilt from it:
 #: with half a second of training that mesh is too rough to plan the next push against
 #: (all but a dozen of some 500 feasible pixels were refused as `collision`), so push
-#: keeps the default training after a label and the default eight scan views.
+#: keeps 2 s of training after a label (the default until it became 4 s) and the default
+#: eight scan views.
 MODE_RUN = {"push": {"training.per_interaction_s": 2.0, "scan.views": 8}}
 
 

@@ -57,10 +57,13 @@ class ScanConfig(_Model):
 class TrainingSchedule(_Model):
     """Training between interactions."""
 
-    per_interaction_s: float = Field(2.0, ge=0.0, description="Training (s) on each label, "
+    per_interaction_s: float = Field(4.0, ge=0.0, description="Training (s) on each label, "
                                      "first while the robot returns to the view (it waits "
                                      "only on what the return leaves), besides the training "
-                                     "that runs while it acts.")
+                                     "that runs while it acts. 4 s is about what a return "
+                                     "lasts: on the public bench 2 s ended lower at 30 "
+                                     "interactions on the spectro scenes and was no "
+                                     "sooner to 0.9 (docs/results.md).")
     background: bool = Field(True, description="Keep training in a thread while the robot "
                              "moves (the paper's online mapping).")
     steps_per_second: float | None = Field(None, gt=0.0, description="Turn every training "
