@@ -37,11 +37,12 @@ def test_an_old_records_config_loads_and_resume_rewrites_it_in_todays_form(tmp_p
     old = load_run_config(OLD_RECORD)
     assert isinstance(old.robot, SimRobotConfig) and old.seed == 3
     # it wrote the scan ring out (0.45 m, 0.5 m), which today defaults to the scene's ring,
-    # and its strategy, entropy, the default then: the record keeps the ring it was
-    # scanned from and the strategy it chose with
+    # its strategy, entropy, and its 2 s of training a label, the defaults then: the record
+    # keeps the ring it was scanned from, the strategy it chose with and how it trained
     assert old == load_run_config(None, scene="tiny-test", interactions=2, seed=3,
                                   strategy="entropy",
-                                  **{"scan.radius_m": 0.45, "scan.height_m": 0.5})
+                                  **{"scan.radius_m": 0.45, "scan.height_m": 0.5,
+                                     "training.per_interaction_s": 2.0})
     record = tmp_path / "record"
     record.mkdir()
     shutil.copy(OLD_RECORD, record / "config.yaml")
