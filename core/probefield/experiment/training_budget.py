@@ -110,7 +110,8 @@ class FitWhileMoving:
     """A fitting budget of `seconds` that the arm's motions spend first: the scan's, which
     trains between views, while the arm moves to the next (free on the arm, as any training
     during motion), at the standing rate (`steps_per_second`, the rate the arm's own thread
-    trains at), and fits what is left after the last view.
+    trains at), and fits what is left after the last view; and a new label's, spent while
+    the arm returns to the interaction view.
 
     Scanning first and fitting after left the arm standing for the whole budget (30 s of
     the default's, against 24 s of the scan's motion on rigidity-mix) while the thread sat
