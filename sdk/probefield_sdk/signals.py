@@ -53,15 +53,25 @@ def detect_contact(
     noise_sigmas: float,
     sustain: int,
     min_free_samples: int = 5,
+    free_samples: int | None = None,
 ) -> ContactOnset:
     """First sample where `force` rises clearly above its free-motion level and stays there.
 
-    The free part is the leading run of samples with `displacement <= free_travel`. With
-    fewer than `min_free_samples` of them the sensor's zero is trusted instead.
+    The free part is the leading run of samples with `displacement <= free_travel`, or,
+    when the caller knows where contact came (`free_samples`: a guarded approach that
+    stopped at its first contact), exactly its first `free_samples` samples. The known
+    count is the safer where the surface may be nearer than `free_travel`: a contact
+    inside it would otherwise count as free motion, and a tool pressing a heavy object
+    barely advances, so its rising force fills the free part and lifts the threshold
+    above the contact itself. With fewer than `min_free_samples` free samples the
+    sensor's zero is trusted instead.
     """
     force = np.asarray(force, dtype=float)
     displacement = np.asarray(displacement, dtype=float)
-    free = np.cumprod(displacement <= free_travel).astype(bool)
+    if free_samples is not None:
+        free = np.arange(force.size) < free_samples
+    else:
+        free = np.cumprod(displacement <= free_travel).astype(bool)
     n_free = int(free.sum())
     if n_free >= min_free_samples:
         sample = force[free]

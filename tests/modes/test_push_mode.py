@@ -125,6 +125,37 @@ def test_rise_then_drop_gives_the_peak_force() -> None:
     assert label.confidence > 0.8
 
 
+def _near_face_trace(free_samples: bool) -> Trace:
+    """The heavy end of push-heavy-box: the face was 1.2 cm off, under half the 3 cm
+    standoff, and the tool barely advanced (0.1 mm) while the force rose to 10 N, so most
+    samples within half the standoff are contact; then the box slid at that force."""
+    rng = np.random.default_rng(0)
+    approach = np.arange(1, 1201) * STEP                      # free, to 12 mm
+    press = 0.012 + np.linspace(0.0, 1e-4, 1600)               # the stall: force builds
+    slide = press[-1] + np.arange(1, 1000) * STEP              # the box moves
+    x = np.concatenate([approach, press, slide])
+    f = np.concatenate([np.zeros(approach.size), np.linspace(0.0, 10.0, press.size),
+                        np.full(slide.size, 10.0)]) + rng.normal(0.0, 0.02, x.size)
+    trace = Trace(mode="push")
+    trace.add("displacement", x, "m")
+    trace.add("force", f, "N")
+    trace.meta.update(standoff=STANDOFF, max_force=20.0, stop_reason="condition",
+                      free_samples=approach.size if free_samples else None)
+    return trace
+
+
+def test_a_face_nearer_than_half_the_standoff_is_read_from_where_the_approach_touched(
+) -> None:
+    """The primitive records how many approach samples came before contact; without that
+    count the contact inside half the standoff passed for free motion, set the threshold at
+    18 N, above the 10 N the box took, and the push read as no contact (gen:stiction and
+    push-heavy-box pushes at the heavy end)."""
+    label = StictionConverter(PushSettings()).convert(_near_face_trace(free_samples=True))
+    assert label.value == pytest.approx(10.0, rel=0.05)
+    with pytest.raises(NoContact):
+        StictionConverter(PushSettings()).convert(_near_face_trace(free_samples=False))
+
+
 def test_a_jolt_at_contact_is_not_taken_for_breakaway() -> None:
     """A spike within a few samples of contact, then the real build-up to breakaway."""
     trace = push_trace(stiction=4.0)

@@ -77,8 +77,10 @@ class StictionConverter:
         displacement, force = push_channels(trace)
         standoff = float(trace.meta.get("standoff", s.standoff))
         max_force = float(trace.meta.get("max_force", s.max_force))
+        free = trace.meta.get("free_samples")  # the approach's samples before contact
         estimate = stiction_from_trace(
-            displacement, force, free_travel=0.5 * standoff, criteria=s.slip_criteria()
+            displacement, force, free_travel=0.5 * standoff, criteria=s.slip_criteria(),
+            free_samples=None if free is None else int(free),
         )
         if estimate.contact.index is None:
             raise NoContact(

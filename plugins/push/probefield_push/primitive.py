@@ -113,6 +113,9 @@ class PushPrimitive:
         trace.add("touch_displacement", (touch.position - origin) @ d, "m")
         trace.add("touch_force", touch.force_against(d), "N")
         trace.meta.update(
+            # the free part of the approach leads the trace: where the face really was, which
+            # may be nearer than half the standoff when the map placed it a little too far
+            free_samples=int(free.sum()) if pushed else None,
             stop_reason=motion.stop_reason,
             touch_peak_n=float(touch.force_against(d).max()) if len(touch) else 0.0,
             tool=s.tool,

@@ -22,12 +22,14 @@ class SlipStop:
         prefix: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
     ) -> None:
         """`prefix` (displacement, force) is free motion recorded before this move, measured
-        from `origin`, so the noise estimate and contact test see what the converter sees."""
+        from `origin`, so the noise estimate and contact test see what the converter sees:
+        the prefix, and only it, is the free part."""
         self.direction = unit(np.asarray(direction, dtype=float))
         self.free_travel = free_travel
         self.criteria = criteria
         self.origin = origin
         self.prefix = prefix or (np.zeros(0), np.zeros(0))
+        self.free_samples = None if prefix is None else len(prefix[0])
         self.fired: StictionEstimate | None = None
 
     def __call__(self, motion: MotionTrace) -> bool:
@@ -39,6 +41,7 @@ class SlipStop:
             np.concatenate([self.prefix[1], motion.force_against(self.direction)]),
             free_travel=self.free_travel,
             criteria=self.criteria,
+            free_samples=self.free_samples,
         )
         if estimate.onset is None:
             return False

@@ -111,13 +111,16 @@ def stiction_from_trace(
     *,
     free_travel: float,
     criteria: SlipCriteria | None = None,
+    free_samples: int | None = None,
 ) -> StictionEstimate:
     """Contact, sliding onset and the peak force before it, from a push's force record.
 
     `displacement` is the tool travel along the push (m), `force` the contact force
     opposing it (N), both finite and of equal length; `free_travel` bounds the leading
-    free motion used for the noise estimate. Never raises on a short or contact-free trace,
-    since the online stop condition calls it on every partial trace.
+    free motion used for the noise estimate, unless `free_samples` says how many leading
+    samples were free (the push's approach knows where it touched). Never raises on a
+    short or contact-free trace, since the online stop condition calls it on every partial
+    trace.
     """
     criteria = criteria or SlipCriteria()
     displacement = np.asarray(displacement, dtype=float)
@@ -125,6 +128,7 @@ def stiction_from_trace(
     contact = detect_contact(
         force, displacement, free_travel=free_travel, floor=criteria.contact_force,
         noise_sigmas=criteria.noise_sigmas, sustain=criteria.contact_samples,
+        free_samples=free_samples,
     )
     if contact.index is None:
         return StictionEstimate(contact)
