@@ -75,3 +75,30 @@ def test_with_no_way_at_all_the_arm_is_left_where_it_is() -> None:
     with pytest.raises(PlanningFailed):
         _return(planner, [view(0, 0.0), view(1, 0.0), view(2, 0.0)])
     assert planner.moves == [] and planner.at == 9.0
+
+
+def _state(views: list[ScanView], overhead: ScanView | None) -> RunState:
+    return RunState(table=TableModel(0.0), first_view_only=True, views=views,
+                    overhead=overhead)
+
+
+def test_after_an_interaction_the_arm_waits_at_the_overhead_view() -> None:
+    planner = _Planner(start=9.0, blocked=set())
+    state = _state([view(0, 0.0), view(1, 0.0)], overhead=view(5, 0.0))
+    SceneUpdate(None, planner, None, None, [], None, None, print).return_to_view(state)
+    assert planner.moves == [5.0]
+
+
+def test_after_a_scene_change_it_goes_to_the_interaction_view_to_capture_it_again() -> None:
+    planner = _Planner(start=9.0, blocked=set())
+    state = _state([view(0, 0.0), view(1, 0.0)], overhead=view(5, 0.0))
+    SceneUpdate(None, planner, None, None, [], None, None, print).return_to_view(
+        state, changed=True)
+    assert planner.moves == [0.0]
+
+
+def test_no_way_to_the_overhead_view_from_here_goes_by_way_of_a_scan_view() -> None:
+    planner = _Planner(start=9.0, blocked={(9.0, 5.0), (9.0, 0.0)})
+    state = _state([view(0, 0.0), view(1, 0.0)], overhead=view(5, 0.0))
+    SceneUpdate(None, planner, None, None, [], None, None, print).return_to_view(state)
+    assert planner.moves == [1.0, 5.0]

@@ -1,5 +1,6 @@
-"""`reach` in the real loop: each choice is told where the tool is and where the head was
-already read, so a reading is not sent back to surface an earlier one settled."""
+"""`reach` in the real loop: each choice is told where the head was already read, so a
+reading is not sent back to surface an earlier one settled, and, while the arm waits at the
+interaction view, where the tool is (waiting overhead it is not: test_overhead_wait.py)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ def test_reach_knows_the_readings_so_far_and_where_the_tool_is(tmp_path, monkeyp
         return scores(self, view_maps)
 
     monkeypatch.setattr(ReachStrategy, "scores", spying)
-    metrics, _ = small_run(tmp_path / "reach", strategy="reach", interactions=3)
+    metrics, _ = small_run(tmp_path / "reach", strategy="reach", interactions=3,
+                           **{"scan.overhead_view": False})
     # all three read: before 24e670c the third went to a soft block's far edge, drawn by
     # the depth holes round it, and slipped
     assert metrics["status"] == "finished" and metrics["successes"] == 3

@@ -128,6 +128,19 @@ def test_the_first_motion_is_not_confirmed_without_a_terminal(monkeypatch, capsy
     assert run_cmd.ask_before_moving(plan) is False
 
 
+def test_the_plan_names_the_overhead_view_apart_from_the_ring() -> None:
+    from probefield.experiment.scan_plan import MotionPlan, PlannedTransfer
+
+    q = np.zeros(7)
+    ring = [PlannedTransfer(i, q, np.array([0.5, 0.0, 0.5]), [q]) for i in range(2)]
+    above = PlannedTransfer(2, q, np.array([0.5, 0.0, 0.65]), [], "joint limits")
+    text = run_cmd.format_plan(MotionPlan("franka", q, [*ring, above], ("poke_tip",), 4,
+                                          overhead=True))
+    assert "2 of 4 ring views and the overhead view" in text
+    assert "view 1:" in text and "overhead view:" in text and "view 2:" not in text
+    assert "REFUSED, skipped: joint limits" in text
+
+
 # -- a real run against franky-sim -----------------------------------------------------------
 
 

@@ -208,10 +208,13 @@ def format_plan(plan: Any) -> str:
         return "[" + " ".join(f"{v:7.1f}" for v in np.degrees(q)) + "]"
 
     lines = [f"robot {plan.robot}, current joints (deg) {deg(plan.start)}",
-             f"scan: {len(plan.transfers)} of {plan.ring_views} ring views have a "
-             f"collision-free IK solution, {plan.reachable} with a checked transfer"]
+             f"scan: {len(plan.transfers) - plan.overhead} of {plan.ring_views} ring views "
+             f"{'and the overhead view ' if plan.overhead else ''}have a collision-free IK "
+             f"solution, {plan.reachable} with a checked transfer"]
     for t in plan.transfers:
-        head = (f"  view {t.view}: joints (deg) {deg(t.goal)}, camera at "
+        name = ("overhead view" if plan.overhead and t is plan.transfers[-1]
+                else f"view {t.view}")
+        head = (f"  {name}: joints (deg) {deg(t.goal)}, camera at "
                 f"{np.round(t.camera, 3).tolist()} m")
         if t.refused is not None:
             lines.append(f"{head}\n      REFUSED, skipped: {t.refused}")

@@ -254,7 +254,7 @@ class Experimenter:
         fit = FitWhileMoving(self.budget, train_s / 2 if changes else train_s)
         t0 = time.perf_counter()
         with fit.moving():
-            self._return_to_view()
+            self._return_to_view(changes)
         timings["return_s"] = time.perf_counter() - t0
         timings["train_s"] = self.budget.train(fit.remaining_s())
         t0 = time.perf_counter()
@@ -282,9 +282,9 @@ class Experimenter:
 
     # -- the steps of an interaction --------------------------------------------------------
 
-    def _return_to_view(self) -> None:
+    def _return_to_view(self, changed: bool) -> None:
         try:
-            self.scene_update.return_to_view(self.state)
+            self.scene_update.return_to_view(self.state, changed)
         except MotionFailed as exc:
             log.error("no checked path back to the view (%s): the arm stays where it is and "
                       "the run stops as stuck; free the arm, then --resume %s", exc,

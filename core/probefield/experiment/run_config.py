@@ -46,6 +46,17 @@ class ScanConfig(_Model):
     phase_deg: float | None = Field(None, ge=-180, le=180, description="Where on the ring "
                                     "the first view is, from the robot's side; None: the "
                                     "scene's `scan.phase_deg` (0 unless the scene says).")
+    overhead_view: bool = Field(True, description="After the ring, a look straight down "
+                                "over the table centre (not a keyframe): the arm waits there "
+                                "between interactions and looks there for a disturbance, since "
+                                "a tool acting from above stands in nearly its posture "
+                                "(transfers to targets about half as long as from a ring "
+                                "view). Targets are still chosen, and the map scored, in the "
+                                "ring's interaction view. Off: the arm returns to the "
+                                "interaction view, as before.")
+    overhead_height_m: float = Field(0.65, gt=0.1, le=1.0, description="The overhead view's "
+                                     "height above the table: at the wrist camera's field of "
+                                     "view it sees about 0.5 x 0.7 m of the table.")
     geometry_s: float = Field(30.0, ge=0.0, description="Training (s) on the scan before the "
                               "first interaction: geometry and colour only; it starts in "
                               "the moves between the views, on the keyframes so far, and "

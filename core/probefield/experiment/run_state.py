@@ -53,6 +53,11 @@ class RunState:
     #: it), selecting and meshing by the wall clock. Robot time in the simulator adds these.
     waited_s: Counter[str] = field(default_factory=Counter)
     rescans: int = 0
+    #: The scan's overhead look (`scan.overhead_view`, not a keyframe): the arm waits
+    #: there between interactions and looks there for a disturbance. None (off, out of
+    #: reach, or stale after the robot changed the scene): the interaction view,
+    #: `views[0]`, serves. Targets are chosen and the map is scored in `views[0]` either way.
+    overhead: ScanView | None = None
     #: The collision mesh the planner has now (None: the table box only).
     mesh: Any = None
     #: The interaction view's latest capture: the planner keeps clear of what it shows and
@@ -73,6 +78,10 @@ class RunState:
     failing_mode: str | None = None
     #: With status `stuck`: why the arm found no checked way back to its view.
     stuck: str | None = None
+
+    def waiting_view(self) -> ScanView:
+        """Where the arm returns to after an interaction that leaves the scene as it was."""
+        return self.overhead if self.overhead is not None else self.views[0]
 
     def query_views(self) -> list[ScanView]:
         """The views targets are chosen in."""

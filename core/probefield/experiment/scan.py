@@ -22,7 +22,7 @@ from probefield.field.trainer import FieldTrainer
 from probefield.motion.collision_world import CollisionWorld, TableBox
 from probefield.motion.kinematics import ArmKinematics
 from probefield.motion.planned_robot import PlannedRobot
-from probefield.motion.scan_views import scan_views
+from probefield.motion.scan_views import overhead_view, scan_views
 from probefield.robot.backend import OwnRobotModel, SimulatorFacilities
 from probefield.scenes.schema import Scene
 from probefield_sdk import MotionFailed
@@ -96,6 +96,36 @@ def scan_goals(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene,
     radius, height, phase = scan_ring(scene, scan_config)
     return list(scan_views(kinematics, world, centre, n=scan_config.views, radius=radius,
                            height=height, seed=seed, phase_rad=np.radians(phase)))
+
+
+def scan_sequence(kinematics: ArmKinematics, world: CollisionWorld, scene: Scene,
+                  scan_config: ScanConfig, seed: int
+                  ) -> tuple[list[np.ndarray], np.ndarray | None]:
+    """The scan's joint goals: the ring's, in the order visited (`scan_goals`), and the
+    overhead view's, visited last (None: `scan.overhead_view` off, or out of reach). The
+    run and its dry run both scan these."""
+    goals = scan_goals(kinematics, world, scene, scan_config, seed)
+    if not scan_config.overhead_view:
+        return goals, None
+    centre = np.array([*scene.table.center, scene.table.height])
+    return goals, overhead_view(kinematics, world, centre, scan_config.overhead_height_m, seed)
+
+
+def look_from(robot: PlannedRobot, q: np.ndarray,
+              moving: AbstractContextManager[Any] | None = None) -> ScanView | None:
+    """Move to `q` (inside `moving`) and capture, not as a keyframe (`keyframe` -1): the
+    overhead view, where the arm waits and looks for disturbances. Kept out of the field's
+    training, its light straight from above (the arm's shadow over the scene, a brighter
+    exposure) would teach the colour head colours no other view shows. None: not reached."""
+    try:
+        with moving if moving is not None else nullcontext():
+            robot.move_joints(q)
+    except MotionFailed as exc:
+        log.warning("overhead view not reached (%s): the arm waits at the interaction view",
+                    exc)
+        return None
+    frame, robot_fraction = _self_filter(robot, robot.backend.capture())
+    return ScanView(np.asarray(q, float).copy(), frame, -1, None, robot_fraction)
 
 
 def scan_ring(scene: Scene, scan_config: ScanConfig) -> tuple[float, float, float]:

@@ -42,6 +42,8 @@ class MotionPlan:
     tool_frames: tuple[str, ...]
     #: Views on the scan ring; those without a collision-free IK solution are not planned.
     ring_views: int = 0
+    #: The last transfer goes to the overhead view (`scan.overhead_view`), not the ring.
+    overhead: bool = False
 
     @property
     def reachable(self) -> int:
@@ -58,14 +60,15 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
     limits and workspace box) is asked too. Motions after the scan depend on the map and
     are planned, checked the same way, during the run.
     """
-    from probefield.experiment.scan import planning_models, scan_goals
+    from probefield.experiment.scan import planning_models, scan_sequence
     from probefield.motion.planner import PlannerSettings, PlanningFailed, plan_joint_path
     from probefield.motion.scan_views import CAMERA
     from probefield.robot.backend import TransferChecker
 
     kinematics, world = planning_models(backend, scene)  # as the Experimenter plans
     s = config.scan
-    goals = scan_goals(kinematics, world, scene, s, config.seed)
+    ring, overhead = scan_sequence(kinematics, world, scene, s, config.seed)
+    goals = ring if overhead is None else [*ring, overhead]
     settings = PlannerSettings()
     here = np.asarray(backend.joint_positions(), dtype=float)
     start = here.copy()
@@ -88,4 +91,5 @@ def plan_scan(config: RunConfig, scene: Scene, backend: Any) -> MotionPlan:
         log.info("scan view %d: %s", index, planned.refused or
                  f"{len(planned.waypoints)} waypoint(s)")
         transfers.append(planned)
-    return MotionPlan(config.robot.kind, start, transfers, tuple(backend.tool_frames), s.views)
+    return MotionPlan(config.robot.kind, start, transfers, tuple(backend.tool_frames), s.views,
+                      overhead is not None)

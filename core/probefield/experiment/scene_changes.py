@@ -46,9 +46,12 @@ class SceneUpdate:
         self.modes, self.survey, self.disturbance = list(modes), survey, disturbance
         self.on_phase = on_phase
 
-    def return_to_view(self, state: RunState) -> None:
-        """Back to the interaction view by a checked transfer against the table and the
-        field's mesh; from a contact the tool first retracts along its axis (the planner).
+    def return_to_view(self, state: RunState, changed: bool = False) -> None:
+        """Back to the view the arm waits at (`RunState.waiting_view`: the overhead view
+        when the scan has one), or to the interaction view after a scene-changing
+        interaction (`changed`: its capture there becomes the new keyframe), by a checked
+        transfer against the table and the field's mesh; from a contact the tool first
+        retracts along its axis (the planner).
 
         When the planner finds no transfer from here, the other scan views, poses the arm
         reached clear of everything, serve as vias: a checked transfer to one, then from
@@ -61,7 +64,8 @@ class SceneUpdate:
         unexpected contact leaves the arm in that contact: one more planned try starts
         from there, retracting first.
         """
-        goal = state.views[0].q
+        view = state.views[0] if changed else state.waiting_view()
+        goal = view.q
         try:
             self.robot.move_joints(goal)
             return
@@ -71,7 +75,7 @@ class SceneUpdate:
             log.warning("return to the view stopped (%s); planning again from here", exc)
             self.robot.move_joints(goal)
             return
-        for via in state.views[1:]:
+        for via in (v for v in state.views if v is not view):
             try:
                 self.robot.move_joints(via.q)
                 self.robot.move_joints(goal)
@@ -115,7 +119,9 @@ class SceneUpdate:
         fresh = capture_view(self.robot, state.views[0].q, self.trainer,
                              self.survey.simulator)
         self.trainer.single_frame()
-        state.views = [fresh]
+        # the overhead look's depth shows the scene before the change: the arm waits
+        # here from now on, where each new capture replaces the keyframe
+        state.views, state.overhead = [fresh], None
         self.survey.keep_clear_of(state, fresh.frame)
         for m in self.modes:
             m.queries = {fresh.keyframe: self.replayed_query(state, fresh, state.entries)}

@@ -17,7 +17,7 @@ from probefield.experiment.disturbance import DisturbanceDetector, depth_disagre
 from probefield.experiment.label_placement import label_table
 from probefield.experiment.run_config import RunConfig
 from probefield.experiment.run_state import RunState
-from probefield.experiment.scan import interaction_view_first, scan, scan_goals
+from probefield.experiment.scan import interaction_view_first, look_from, scan, scan_sequence
 from probefield.experiment.training_budget import FitWhileMoving, TrainingBudget
 from probefield.feasibility.mask import QueryMask
 from probefield.field.geometry import extract_mesh
@@ -55,20 +55,24 @@ class Survey:
         #: disturbance) visits the same poses, so it sees and scores what the first did.
         self.goals: list[Any] | None = None
         self.first_view: Any = None
+        #: The overhead look's joint goal, visited after `goals` (None: none).
+        self.overhead_q: Any = None
 
     def scan_and_fit(self, state: RunState, refit_s: float | None = None) -> None:
         """Scan, label the table, train (`refit_s` when the weights are already trained)."""
         c = self.config
         self.on_phase("scanning")
         with state.timed("scan"):
-            if self.goals is None:  # the ring of the first scan; a re-scan visits it again
-                self.goals = scan_goals(self.robot.kinematics, self.robot.world, self.scene,
-                                        c.scan, c.seed)
+            if self.goals is None:  # the poses of the first scan; a re-scan visits them again
+                self.goals, self.overhead_q = scan_sequence(
+                    self.robot.kinematics, self.robot.world, self.scene, c.scan, c.seed)
             fit = FitWhileMoving(self.budget, min(refit_s, c.scan.geometry_s)
                                  if refit_s is not None else c.scan.geometry_s)
             views = scan(self.robot, self.trainer, self.goals, self.simulator, fit.moving)
             state.views = (views if self.first_view is None
                            else interaction_view_first(views, self.first_view))
+            state.overhead = (None if self.overhead_q is None
+                              else look_from(self.robot, self.overhead_q, fit.moving()))
             if self.first_view is None:
                 self.first_view = state.views[0].q
             state.table = TableModel.fit([v.frame for v in state.views],
@@ -83,12 +87,12 @@ class Survey:
                       else f"fitting geometry ({round(seconds * rate)} steps)")
         self.budget.train(seconds)
         with state.timed("mesh"):
-            # what the interaction view's capture shows: sharper than the field's mesh at
+            # what the capture where the arm waits shows: sharper than the field's mesh at
             # edges, where marching cubes on a young field round a box's top by a cell; the
             # mesh then leaves out what this capture sees through
-            self.keep_clear_of(state, state.views[0].frame)
+            self.keep_clear_of(state, state.waiting_view().frame)
             self.update_mesh(state)
-        self.disturbance.calibrate(self.disagreement(state, state.views[0].frame))
+        self.disturbance.calibrate(self.disagreement(state, state.waiting_view().frame))
 
     def new_query(self, state: RunState, view: ScanView) -> QueryMask:
         """A query mask of `view` with the table (and what is too low to tell from it) out."""
@@ -143,7 +147,8 @@ class Survey:
             return None
 
     def disagreement(self, state: RunState, frame: RGBDFrame) -> float:
-        """How far `frame`'s depth disagrees with the field's, seen from the first view."""
+        """How far `frame`, a capture where the arm waits, disagrees with the field's depth
+        there (the overhead view, else the interaction view)."""
         with self.trainer.lock:
-            return depth_disagreement(self.trainer.field, state.views[0], frame,
+            return depth_disagreement(self.trainer.field, state.waiting_view(), frame,
                                       self.config.selection.width)

@@ -80,8 +80,13 @@ class TargetChooser:
             return np.stack([p.matrix for p in roll_choices(pose, turned_now)])
 
         # where the tool is now and where this head was read, for a strategy that weighs
-        # travel and what earlier readings already taught (`reach`)
-        extra = {"tool_point": self.robot.tool_pose(tool).position,
+        # travel and what earlier readings already taught (`reach`). Waiting overhead, the
+        # arm is about as far from every target (that is the overhead view's point), and
+        # "nearest the tool" would only mean nearest the table centre: on the generated
+        # laundry family that bias slowed the maps (docs/results.md, "The arm waits over
+        # the table"), so no tool point is given there
+        here = None if state.overhead is not None else self.robot.tool_pose(tool).position
+        extra = {"tool_point": here,
                  "measured": measured_points(state.entries).get(
                      mode.head.name, np.zeros((0, 3)))}
         queries = [(m.surface, {**m.strategy_maps(mode.head.name), **extra},

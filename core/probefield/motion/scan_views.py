@@ -52,12 +52,39 @@ def scan_views(
     margin_m: float = 0.02,
     phase_rad: float = 0.0,
 ) -> list[NDArray[np.float64]]:
-    """Collision-free joint configurations (7,) of the reachable views of the ring.
-
-    All views go to IK in one batch, seeded at the ready pose (so the solutions stay in the
-    elbow-up branch the scan moves between); `seed` fixes the random restarts.
-    """
+    """Collision-free joint configurations (7,) of the reachable views of the ring, in
+    ring order (`_reachable`)."""
     poses = view_poses(table_center, n, radius, height, phase_rad)
+    views = [q for q in _reachable(kinematics, world, poses, seed, margin_m) if q is not None]
+    log.info("scan views: %d of %d reachable and collision-free", len(views), n)
+    return views
+
+
+def overhead_view(kinematics: ArmKinematics, world: CollisionWorld, table_center: NDArray,
+                  height: float = 0.5, seed: int = 0, margin_m: float = 0.02
+                  ) -> NDArray[np.float64] | None:
+    """The joint configuration (7,) of a camera straight above `table_center` at `height`,
+    looking down, or None when no roll of it is reachable and collision-free.
+
+    A tool that acts on the table from above stands in nearly this posture, so the arm's
+    transfers between this view and its targets are short (about half those from a ring
+    view, which looks in at a slant with the base turned and the elbow folded); the
+    experiment waits here between interactions. Solved as the ring is.
+    """
+    centre = np.asarray(table_center, dtype=float).reshape(3)
+    pose = Pose.approaching(centre + np.array([0.0, 0.0, height]), np.array([0.0, 0.0, -1.0]))
+    q = _reachable(kinematics, world, [pose], seed, margin_m)[0]
+    if q is None:
+        log.info("overhead view: not reachable at %.2f m above the table centre", height)
+    return q
+
+
+def _reachable(kinematics: ArmKinematics, world: CollisionWorld, poses: list[Pose],
+               seed: int, margin_m: float) -> list[NDArray[np.float64] | None]:
+    """Per camera pose, the configuration of its first roll (`ROLLS_RAD`) with a
+    collision-free IK solution, or None. All go to IK in one batch, seeded at the ready
+    pose (so the solutions stay in the elbow-up branch the scan moves between); `seed`
+    fixes the random restarts."""
     torch.manual_seed(seed)
     # Rolls about the optical axis keep the view but change the wrist; the first that works wins.
     rolls = [_roll(angle) for angle in ROLLS_RAD]
@@ -65,13 +92,11 @@ def scan_views(
     q, ok = kinematics.solve_ik(targets, seeds=torch.tensor(READY_Q), tool=CAMERA)
     q_np = q.double().cpu().numpy()
     keep = ok.cpu().numpy() & ~world.in_collision_batch(q_np, margin=margin_m)
-    views = []
-    for rows in np.arange(len(targets)).reshape(n, len(rolls)):
+    out: list[NDArray[np.float64] | None] = []
+    for rows in np.arange(len(targets)).reshape(len(poses), len(rolls)):
         good = rows[keep[rows]]
-        if len(good):
-            views.append(q_np[good[0]])
-    log.info("scan views: %d of %d reachable and collision-free", len(views), n)
-    return views
+        out.append(q_np[good[0]] if len(good) else None)
+    return out
 
 
 def _roll(angle: float) -> NDArray[np.float64]:
