@@ -76,18 +76,59 @@ def library_versions() -> dict[str, str]:
     return {name: metadata.version(name) for name in LIBRARIES}
 
 
+#: The environment the pinned run computes under: each numerical library's baseline x86-64
+#: kernels and one thread, not the widest the CPU has. With each library's own choice the
+#: first poke of the small run landed a pixel apart on an AVX-512 machine and on the one
+#: the pin was made on; under these, the first three pokes of both machines agreed.
+PORTABLE_NUMERICS = {
+    "ATEN_CPU_CAPABILITY": "default", "MKL_CBWR": "COMPATIBLE", "ONEDNN_MAX_CPU_ISA": "SSE41",
+    "OPENBLAS_CORETYPE": "Prescott", "NPY_DISABLE_CPU_FEATURES": "X86_V3 X86_V4 AVX512_ICL "
+    "AVX512_SPR", "LP_NATIVE_VECTOR_WIDTH": "128", "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+}
+
+
+def portable_small_run(out: Path, **overrides: Any) -> dict:
+    """The metrics of `small_run` in a process of its own under PORTABLE_NUMERICS (the
+    libraries read these when they load, so it cannot be the test's own process)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    subprocess.run([sys.executable, __file__, "--run", str(out), json.dumps(overrides)],
+                   env={**os.environ, **PORTABLE_NUMERICS}, check=True)
+    return json.loads((out / "metrics.json").read_text())
+
+
+def machine() -> dict[str, str]:
+    """The CPU the pin was made on: the baseline kernels should give the same numbers on
+    another, and when they do not, the failure says it was another CPU."""
+    import platform
+
+    model = platform.processor()
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        model = next((line.split(":", 1)[1].strip() for line in cpuinfo.read_text()
+                      .splitlines() if line.startswith("model name")), model)
+    return {"arch": platform.machine(), "cpu": model}
+
+
 if __name__ == "__main__":
     import json
     import shutil
     import sys
     import tempfile
 
+    if sys.argv[1:2] == ["--run"] and len(sys.argv) == 4:
+        small_run(Path(sys.argv[2]), **json.loads(sys.argv[3]))
+        sys.exit(0)
     if sys.argv[1:] != ["--pin"]:
         sys.exit("usage: python tests/experiment/small_runs.py --pin")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "record"
-        small_run(out)
-        pinned = {"libraries": library_versions(), **pinned_view(out)}
+        portable_small_run(out)
+        pinned = {"libraries": library_versions(), "machine": machine(), **pinned_view(out)}
         PINNED.write_text(json.dumps(pinned, indent=1, sort_keys=True) + "\n")
         shutil.rmtree(out)
     print(f"wrote {PINNED}")

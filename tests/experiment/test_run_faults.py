@@ -49,8 +49,12 @@ def test_with_count_failed_off_the_run_goes_on_until_enough_succeed(tmp_path, mo
     metrics, _ = small_run(tmp_path / "run", **IDEAL, interactions=2, count_failed=False)
     entries = RunRecord.open(tmp_path / "run").interactions()
     assert metrics["status"] == "finished"
-    assert [e.success for e in entries] == [False, True, True]
-    assert metrics["successes"] == 2 and metrics["interactions"] == 3
+    # the injected timeout first; then as many tries as two successes take (a press of the
+    # run's own may slip off an edge, which the run counts as a failure of its own), and
+    # the run stops at the second success
+    assert not entries[0].success and entries[0].reason == "timeout"
+    assert sum(e.success for e in entries) == 2 and entries[-1].success
+    assert metrics["successes"] == 2 and metrics["interactions"] == len(entries) >= 3
 
 
 def _knock_over(backend, name: str) -> None:
