@@ -282,6 +282,46 @@ def test_a_press_on_an_object_that_tips_away_is_no_reading() -> None:
         RigidityConverter(PokeSettings()).convert(_tipping_press())
 
 
+def _leaning_press(stiffness: float, lean_deg: float, offset: tuple[float, float, float]
+                   = (0.0, 0.0, 0.0)) -> Trace:
+    """A spring press whose contact force leans `lean_deg` from the press axis (down), as
+    the tool's wrench records it, on a sensor with a constant `offset`."""
+    trace = press_trace(stiffness, noise=0.0)
+    axial = trace.channels["force"]
+    lean = np.deg2rad(lean_deg)
+    wrench = np.zeros((axial.size, 6))
+    wrench[:, 0] = axial * np.tan(lean)
+    wrench[:, 2] = axial  # the surface pushes the tool up: positive z, as the SDK reads it
+    wrench[:, :3] += offset
+    trace.add("wrench", wrench, "N, N m")
+    trace.meta["press_direction"] = [0.0, 0.0, -1.0]
+    return trace
+
+
+def test_a_press_that_slid_off_the_top_onto_a_side_is_no_reading() -> None:
+    # a rigid side the tool slides along reads the arm's compliance, below the threshold
+    with pytest.raises(InvalidReading, match="leaned 45 deg"):
+        RigidityConverter(PokeSettings()).convert(_leaning_press(800.0, 45.0))
+    kept = RigidityConverter(PokeSettings(max_reaction_lean_deg=None)).convert(
+        _leaning_press(800.0, 45.0))
+    assert label_name(int(kept.value)) == "soft"
+
+
+def test_a_press_on_a_tilted_top_reads_and_records_its_lean() -> None:
+    # a sensor offset leans nothing: it is taken off before contact
+    label = RigidityConverter(PokeSettings()).convert(
+        _leaning_press(20000.0, 18.0, offset=(3.0, -2.0, 0.5)))
+    assert label_name(int(label.value)) == "rigid"
+    assert label.detail["reaction_lean_deg"] == pytest.approx(18.0, abs=0.5)
+    assert RigidityConverter(PokeSettings()).convert(press_trace(300.0)).detail[
+        "reaction_lean_deg"] is None  # no wrench recorded: kept, and said so
+
+
+def test_the_lean_limit_cannot_be_below_the_steepest_top() -> None:
+    with pytest.raises(ValidationError, match="max_reaction_lean_deg"):
+        PokeSettings(max_tilt_deg=30.0, max_reaction_lean_deg=25.0)
+
+
 def test_a_noisy_spring_press_still_reads() -> None:
     # R^2 stays far above min_r2 for a linear spring under ten times the sensor noise
     label = RigidityConverter(PokeSettings()).convert(press_trace(300.0, noise=0.5))

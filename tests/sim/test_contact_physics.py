@@ -16,7 +16,7 @@ from world_queries import body_position, object_index, scene_object, top_centre
 from probefield.sim.ground_truth import all_support_loads
 from probefield.sim.quasi_static_push import LimitSurface
 from probefield.sim.sim_robot import SimRobot
-from probefield_sdk import GuardedMove, InteractionTarget, MotionFailed, Pose
+from probefield_sdk import GuardedMove, InteractionTarget, InvalidReading, MotionFailed, Pose
 from probefield_sdk.mode_parts import ModeParts, build_mode
 
 G = 9.81
@@ -95,6 +95,43 @@ def test_a_poke_on_a_rigid_object_reads_rigid(robots, poke, scene, name) -> None
     _, label = press_top(robots(scene), poke, name)
     assert label.detail["slope_n_per_m"] > 1000
     assert label.detail["class"] == "rigid"
+
+
+def _tiny_with_rigid_sphere(radius: float):
+    """tiny-test with its rigid box swapped for a fixed rigid ball (a generated rigidity
+    scene's shape), standing on the table where the box stood."""
+    from probefield.scenes.loading import LoadedScene, load_scene
+    from probefield.scenes.schema import SceneObject
+
+    loaded = load_scene("tiny-test")
+    ball = SceneObject.model_validate({
+        "name": "rigid-ball", "material": "plastic",
+        "shape": {"kind": "sphere", "radius": radius},
+        "pose": {"position": [0.50, 0.10, radius]},
+        "appearance": {"color": "#d9c27a"}, "physics": {"mass_kg": 0.05, "fixed": True}})
+    objects = [ball if o.name == "rigid-box" else o for o in loaded.scene.objects]
+    return LoadedScene(loaded.scene.model_copy(update={"objects": objects}), loaded.source)
+
+
+def test_a_poke_that_slides_off_a_rigid_ball_onto_its_side_is_no_reading(
+        build_robot, registry) -> None:
+    """The map may see a small ball's side as a top: pressed there, the tip slides down it
+    and the slope read is the arm's compliance (a 5 cm ball read 700 N/m, "soft", on a
+    generated scene). Its top still reads rigid."""
+    radius = 0.05
+    robot = build_robot(_tiny_with_rigid_sphere(radius))
+    centre = body_position(robot.world, "rigid-ball")
+    poke = build_mode(registry, "poke")
+    top = InteractionTarget(centre + [0.0, 0.0, radius], [0.0, 0.0, 1.0])
+    label = poke.converter.convert(poke.primitive.execute(robot, top, poke.sensor))
+    assert label.detail["class"] == "rigid" and label.detail["reaction_lean_deg"] < 10
+    side = np.array([np.sin(np.deg2rad(45.0)), 0.0, np.cos(np.deg2rad(45.0))])
+    target = InteractionTarget(centre + radius * side, [0.0, 0.0, 1.0])  # the map's flat guess
+    trace = poke.primitive.execute(robot, target, poke.sensor)
+    with pytest.raises(InvalidReading, match="leaned"):
+        poke.converter.convert(trace)
+    kept = build_mode(registry, "poke", {"max_reaction_lean_deg": None}).converter.convert(trace)
+    assert kept.detail["slope_n_per_m"] < 1000  # what the run would have labelled: soft
 
 
 # -- guarded moves --------------------------------------------------------------------------

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from probefield_poke.reaction_lean import reaction_lean_deg
 from probefield_poke.settings import GradedPokeSettings, PokeSettings
 from probefield_poke.stiffness_fit import StiffnessFit, stiffness_from_trace
 from probefield_sdk import InvalidReading, Label, Trace
@@ -120,6 +121,15 @@ class RigidityConverter:
                 f"min_r2 {s.min_r2} (peak {fit.peak_force_n:.2f} N); the surface most likely "
                 "slid or tipped away under the tip"
             )
+        lean = reaction_lean_deg(trace, fit.contact_index)
+        if lean is not None and s.max_reaction_lean_deg is not None \
+                and lean > s.max_reaction_lean_deg:
+            raise InvalidReading(
+                f"the contact force leaned {lean:.0f} deg from the press axis, more than "
+                f"max_reaction_lean_deg {s.max_reaction_lean_deg:g}: the tip slid off the "
+                f"top onto a side, and its slope ({fit.slope_n_per_m:.0f} N/m) is the arm's "
+                "give, not the object's stiffness"
+            )
         name, log_margin = classify(fit.slope_n_per_m, self.thresholds)
         confidence = fit_confidence(fit, log_margin)
         log.debug(
@@ -142,5 +152,6 @@ class RigidityConverter:
                 "noise_n": fit.contact.noise,
                 "thresholds_n_per_m": [b for b, _ in self.thresholds if b > 0.0],
                 "stop_reason": trace.meta.get("stop_reason"),
+                "reaction_lean_deg": lean,
             },
         )
