@@ -5,11 +5,11 @@ capture pixels of the read pixel (`evaluation.scoring.BOUNDARY_PX`, about 5 mm a
 interaction view), but the spectrometer integrates a spot about 4 cm wide at its standoff,
 so a reading 5 mm inside a cloth can still be a third the cloth beside it or the table.
 This rebuilds each scene of a bench's runs, casts the sensor's cone from the pose the
-primitive read from (the map's point and normal, at the recorded standoff; the dither ring
-around it is left out), and prints, for the readings the bench counts as away from
-boundaries, how much of the spot lay on the true material and how often the label was
-right at each share. Scenes are built once per record; a laundry pile's cloth settles
-from the cache (`XDG_CACHE_HOME`) or takes a minute the first time.
+primitive read from (its `approach_pose` for the map's point and normal, at the recorded
+standoff; the dither ring around it is left out), and prints, for the readings the bench
+counts as away from boundaries, how much of the spot lay on the true material and how
+often the label was right at each share. Scenes are built once per record; a laundry pile's
+cloth settles from the cache (`XDG_CACHE_HOME`) or takes a minute the first time.
 
     python benchmarks/spectro_spot_purity.py OUT [OUT ...] [--family laundry] [--list]
 """
@@ -27,8 +27,10 @@ import yaml
 
 from probefield.sim.scene_builder import build_world
 from probefield.sim.surface_probe import probe_spot
-from probefield_sdk.geometry import Pose
+from probefield_sdk import InteractionTarget
+from probefield_spectro.primitive import HoverAndRead
 from probefield_spectro.sensor import FIELD_OF_VIEW_DEG
+from probefield_spectro.settings import SpectroSettings
 
 #: Shares of the spot on the true material the readings are binned by.
 BINS = ((0.0, 0.8), (0.8, 0.95), (0.95, 1.0 + 1e-9))
@@ -36,9 +38,10 @@ BINS = ((0.0, 0.8), (0.8, 0.95), (0.95, 1.0 + 1e-9))
 
 def spot_shares(world: Any, entry: dict[str, Any]) -> dict[str, float]:
     """{material or surface: share of the spot's light} for the pose `entry` was read at."""
-    point, normal = np.asarray(entry["point"]), np.asarray(entry["normal"])
-    standoff = float((entry.get("reading") or {}).get("meta", {}).get("standoff_m", 0.055))
-    pose = Pose.approaching(point + standoff * normal, -normal)
+    standoff = (entry.get("reading") or {}).get("meta", {}).get("standoff_m")
+    primitive = HoverAndRead(SpectroSettings() if standoff is None
+                                 else SpectroSettings(standoff_m=float(standoff)))
+    pose, _ = primitive.approach_pose(InteractionTarget(entry["point"], entry["normal"]))
     hits = probe_spot(world, np.asarray(pose.position), np.asarray(pose.rotation),
                       FIELD_OF_VIEW_DEG)
     share: dict[str, float] = defaultdict(float)

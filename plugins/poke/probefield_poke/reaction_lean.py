@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from probefield_sdk import Trace
+from probefield_sdk.geometry import unit
 
 #: The press direction of a trace that does not record one (the poke presses down).
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -38,8 +39,7 @@ def reaction_lean_deg(trace: Trace, contact_index: int) -> float | None:
     wrench = trace.channels.get("wrench")
     if wrench is None or wrench.ndim != 2 or wrench.shape[1] < 3 or len(wrench) <= contact_index:
         return None
-    direction = np.asarray(trace.meta.get("press_direction", DOWN), dtype=float)
-    direction = direction / np.linalg.norm(direction)
+    direction = unit(np.asarray(trace.meta.get("press_direction", DOWN), dtype=float))
     force = wrench[:, :3]
     if contact_index > 0:
         force = force - np.median(force[:contact_index], axis=0)
