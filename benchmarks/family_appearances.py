@@ -24,8 +24,9 @@ import numpy as np
 
 from probefield.scenes.loading import load_scene
 from probefield.scenes.schema import SceneObject
+from probefield.sim.ground_truth import object_class
 
-#: The scene property each family's mode maps, and where an object's class comes from.
+#: The scene property each family's mode maps.
 FAMILY_PROPERTY = {"material": "material", "laundry": "material", "rigidity": "rigidity"}
 
 
@@ -36,18 +37,11 @@ def look(obj: SceneObject) -> tuple[Any, ...]:
     return (a.color, texture)
 
 
-def object_class(obj: SceneObject, prop: str, threshold: float = 1000.0) -> str:
-    if prop == "material":
-        return obj.material
-    stiffness = obj.physics.stiffness_n_per_m
-    return "rigid" if stiffness is None or stiffness >= threshold else "soft"
-
-
 def scene_counts(scene_name: str) -> dict[str, int]:
     scene = load_scene(scene_name).scene
     family = scene_name.split(":")[1]
     prop = FAMILY_PROPERTY[family]
-    classes = [object_class(o, prop) for o in scene.objects]
+    classes = [object_class(scene.properties[prop], o) for o in scene.objects]
     looks = [look(o) for o in scene.objects]
     return {"objects": len(scene.objects), "classes": len(set(classes)),
             "looks": len(set(looks)), "pairs": len(set(zip(classes, looks, strict=True)))}
