@@ -10,7 +10,7 @@ bench's NoI@0.9 and final mIoU for one strategy: where NoI tracks the pairs, the
 NoI is set by the scenes, not the selector (issue 21's family bar is 1.5 x the public goal).
 
     python benchmarks/family_appearances.py docs/results/issue21_overhead_families.json \
-        --strategy reach [--property material]
+        [--strategy reach]
 """
 
 from __future__ import annotations

@@ -114,14 +114,13 @@ def _tiny_with_rigid_sphere(radius: float):
 
 
 def test_a_poke_that_slides_off_a_rigid_ball_onto_its_side_is_no_reading(
-        build_robot, registry) -> None:
+        build_robot, registry, poke) -> None:
     """The map may see a small ball's side as a top: pressed there, the tip slides down it
     and the slope read is the arm's compliance (a 5 cm ball read 700 N/m, "soft", on a
     generated scene). Its top still reads rigid."""
     radius = 0.05
     robot = build_robot(_tiny_with_rigid_sphere(radius))
     centre = body_position(robot.world, "rigid-ball")
-    poke = build_mode(registry, "poke")
     top = InteractionTarget(centre + [0.0, 0.0, radius], [0.0, 0.0, 1.0])
     label = poke.converter.convert(poke.primitive.execute(robot, top, poke.sensor))
     assert label.detail["class"] == "rigid" and label.detail["reaction_lean_deg"] < 10

@@ -21,11 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from probefield_sdk import Trace
+from probefield_sdk import UP, Trace, angle_to
 from probefield_sdk.geometry import unit
-
-#: The press direction of a trace that does not record one (the poke presses down).
-DOWN = np.array([0.0, 0.0, -1.0])
 
 
 def reaction_lean_deg(trace: Trace, contact_index: int) -> float | None:
@@ -39,15 +36,16 @@ def reaction_lean_deg(trace: Trace, contact_index: int) -> float | None:
     wrench = trace.channels.get("wrench")
     if wrench is None or wrench.ndim != 2 or wrench.shape[1] < 3 or len(wrench) <= contact_index:
         return None
-    direction = unit(np.asarray(trace.meta.get("press_direction", DOWN), dtype=float))
+    # a trace that does not record its press direction pressed down, as the poke does
+    direction = unit(np.asarray(trace.meta.get("press_direction", -UP), dtype=float))
     force = wrench[:, :3]
     if contact_index > 0:
         force = force - np.median(force[:contact_index], axis=0)
     contact = force[contact_index:]
     axial = -(contact @ direction)  # positive when the surface resists the press
-    lateral = np.linalg.norm(contact + np.outer(axial, direction), axis=1)
     peak = float(axial.max())
     if not np.isfinite(peak) or peak <= 0.0:
         return None
     loaded = axial >= 0.5 * peak
-    return float(np.degrees(np.median(np.arctan2(lateral[loaded], axial[loaded]))))
+    # the surface pushes the tool back against the press: its force's angle to -direction
+    return float(np.degrees(np.median(angle_to(contact[loaded], -direction))))
